@@ -16,8 +16,11 @@ estimate ``E_j`` we apply it to the *reduced* camera attitude
 ``A = R_c^m M^T E_j^T M_p``: for ``M = M_p`` and ``E_j = I`` this is the
 paper's ``A = R_c^m`` itself. ``method="paper-linear"`` is one such solve about
 ``E_0 = I``; ``method="iterated"`` repeats it, ``E_{j+1} = exp([x_j]) E_j``,
-until the update is below 1e-13 rad; its fixed point is the chordal rotation
-mean of the per-image misalignments.
+until the update is below 1e-13 rad. Its fixed point is the chordal rotation
+mean of the per-image misalignments (the eq. (7) normal equations vanish where
+``sum_i R(e_i)`` times ``E^T`` is symmetric), so the iteration starts there
+(:func:`grouped_chordal_mean`, one SVD per group) and normally stops after one
+step that confirms it.
 
 Every estimate is computed for many groups at once (the block, or every strip)
 with ``np.bincount``: no per-image or per-strip Python loops, and the normal
@@ -31,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .rotations import exp_so3, matrix_to_xyz, xyz_to_matrix
+from .rotations import exp_so3, matrix_to_xyz, times_constant, xyz_to_matrix
 
 #: The paper's mounting: camera x forward, y left, z up.
 M_PAPER = np.diag([1.0, -1.0, -1.0])
@@ -41,7 +44,23 @@ METHODS = ("iterated", "paper-linear")
 
 def misalignment_matrices(R_c_m: np.ndarray, R_b_m: np.ndarray, M: np.ndarray) -> np.ndarray:
     """``R(e_i) = (R_b^m)^T R_c^m M^T`` for each image, ``(N, 3, 3)``."""
-    return np.swapaxes(R_b_m, -1, -2) @ R_c_m @ np.asarray(M, dtype=float).T
+    return np.swapaxes(R_b_m, -1, -2) @ times_constant(R_c_m, np.asarray(M, dtype=float).T)
+
+
+def grouped_chordal_mean(R: np.ndarray, group: np.ndarray, n_groups: int) -> np.ndarray:
+    """Per group, the rotation nearest (Frobenius) to the sum of its ``R``, ``(G, 3, 3)``.
+
+    ``U diag(1, 1, det(U V^T)) V^T`` of the SVD of each group's sum (see
+    :func:`~dgcalib_gui.core.rotations.chordal_mean`); the identity for an empty
+    group.
+    """
+    S = np.stack([np.bincount(group, R[:, i, j], n_groups) for i in range(3) for j in range(3)],
+                 -1).reshape(n_groups, 3, 3)
+    S[np.bincount(group, minlength=n_groups) == 0] = np.eye(3)
+    U, _, Vt = np.linalg.svd(S)
+    UV = U @ Vt
+    U[..., :, 2] *= np.sign(np.linalg.det(UV))[..., None]
+    return U @ Vt
 
 
 def eq7_system(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -207,9 +226,17 @@ def estimate(
         raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
     M = np.asarray(M, dtype=float)
     group = np.asarray(group, dtype=np.intp)
-    reduced = R_c_m @ M.T  # camera attitude with the mounting taken out
-    E = np.broadcast_to(np.eye(3), (n_groups, 3, 3)).copy()
+    reduced = times_constant(R_c_m, M.T)  # camera attitude with the mounting taken out
     count = np.bincount(group, minlength=n_groups)
+    R_i = None
+    if method == "iterated":
+        # Start at the fixed point, the chordal mean of the per-image
+        # misalignments; the eq. (7) step below then only confirms it (one step
+        # below the tolerance, unless the start was off).
+        R_i = np.swapaxes(R_b_m, -1, -2) @ reduced  # misalignment_matrices
+        E = grouped_chordal_mean(R_i, group, n_groups)
+    else:
+        E = np.broadcast_to(np.eye(3), (n_groups, 3, 3)).copy()
     iterations = 0
     for iterations in range(1, (1 if method == "paper-linear" else max_iterations) + 1):
         # (E^T M_PAPER: a signed permutation, exact) per group, then one product
@@ -227,7 +254,9 @@ def estimate(
     E[empty] = np.nan
     angles = matrix_to_xyz(E)
     if per_image_rad is None:
-        per_image_rad = matrix_to_xyz(misalignment_matrices(R_c_m, R_b_m, M))
+        if R_i is None:
+            R_i = np.swapaxes(R_b_m, -1, -2) @ reduced
+        per_image_rad = matrix_to_xyz(R_i)
     sigma = grouped_sigma(per_image_rad, group, n_groups)
     return BoresightEstimate(E, angles, sigma, count, iterations)
 
@@ -274,7 +303,8 @@ def grouped_sigma(per_image_rad: np.ndarray, group: np.ndarray, n_groups: int) -
     g_sorted = group[order]
     starts = np.flatnonzero(np.r_[True, g_sorted[1:] != g_sorted[:-1]])
     first[g_sorted[starts]] = per_image_rad[order[starts]]
-    unwrapped = first[group] + np.angle(np.exp(1j * (per_image_rad - first[group])))
+    ref = first[group]
+    unwrapped = ref + np.remainder(per_image_rad - ref + np.pi, 2 * np.pi) - np.pi
     _, std, count = grouped_mean_std(unwrapped, group, n_groups)
     with np.errstate(invalid="ignore", divide="ignore"):
         return std / np.sqrt(count)[:, None]

@@ -20,14 +20,34 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
-def _trig(a: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _trig(a: ArrayLike) -> tuple[np.ndarray, np.ndarray, float, float]:
     a = np.asarray(a, dtype=float)
-    return np.cos(a), np.sin(a), np.zeros_like(a), np.ones_like(a)
+    return np.cos(a), np.sin(a), 0.0, 1.0
 
 
-def _stack(rows: list[list[np.ndarray]]) -> np.ndarray:
-    """Build ``(..., 3, 3)`` from nine broadcastable arrays."""
-    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+def _stack(rows: list[list[ArrayLike]]) -> np.ndarray:
+    """Build ``(..., 3, 3)`` from nine broadcastable arrays (or scalars).
+
+    Written into one preallocated array, element by element (no intermediate
+    stacks of rows).
+    """
+    shape = np.broadcast_shapes(*(np.shape(v) for row in rows for v in row))
+    out = np.empty(shape + (3, 3))
+    for i, row in enumerate(rows):
+        for j, v in enumerate(row):
+            out[..., i, j] = v
+    return out
+
+
+def times_constant(R: np.ndarray, M: ArrayLike) -> np.ndarray:
+    """``R @ M`` for a stack ``R`` ``(..., 3, 3)`` and one ``(3, 3)`` matrix ``M``.
+
+    ``M`` is made contiguous first: numpy's broadcast ``matmul`` with a
+    transposed view (``R @ M.T``) is three times slower. (A ``(N * 3, 3)`` BLAS
+    product is faster still when the machine is idle, but OpenBLAS threads
+    spinning against other processes make it ten times slower when it is not.)
+    """
+    return np.matmul(R, np.ascontiguousarray(M, dtype=float))
 
 
 def rot_x(a: ArrayLike) -> np.ndarray:
