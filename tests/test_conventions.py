@@ -52,6 +52,20 @@ def test_meridian_convergence():
     assert np.degrees(gamma) == pytest.approx(1.710754, abs=1e-5)
 
 
+@pytest.mark.parametrize("crs", ["EPSG:32632", "EPSG:2180", "EPSG:3035"])
+def test_convergence_equals_proj_factors(crs):
+    """The central difference equals PROJ's own meridian convergence (get_factors)."""
+    import pyproj
+
+    rng = np.random.default_rng(3)
+    lat_deg = rng.uniform(35.0, 70.0, 2000)
+    lon_deg = rng.uniform(3.0, 15.0, 2000)  # up to 6 degrees off the UTM 32 meridian
+    ours = GridFrame(crs).convergence(np.radians(lat_deg), np.radians(lon_deg))
+    proj = pyproj.Proj(crs).get_factors(lon_deg, lat_deg).meridian_convergence
+    np.testing.assert_allclose(np.degrees(ours), proj, atol=1e-8)
+    assert np.ptp(proj) > 1.0  # the points do span a range of convergences
+
+
 def test_level_camera_kappa_grid_is_kappa_enu_plus_gamma():
     grid = GridFrame("EPSG:32632")
     R_enu = rot.rot_z(np.radians(20.0))

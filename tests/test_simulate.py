@@ -102,7 +102,11 @@ def test_noise_free_boresight_rebuilt(frame):
     M = np.diag([1.0, -1.0, -1.0])
     R_e = _T(R_b_m) @ _opk_matrix(sim.opk_at_rad) @ M.T
     truth = xyz_to_matrix(*np.radians(CFG.boresight_deg))
-    np.testing.assert_allclose(R_e, np.broadcast_to(truth, R_e.shape), rtol=0, atol=1e-12)
+    # 1e-12 in the tangent plane; in the grid the two convergences (PROJ's
+    # get_factors here, a central difference in the simulator) are both
+    # numerical derivatives, which agree to about 1e-11 rad (6e-10 degrees).
+    tol = 1e-12 if frame == "ltp" else 3e-11
+    np.testing.assert_allclose(R_e, np.broadcast_to(truth, R_e.shape), rtol=0, atol=tol)
 
 
 def test_noise_free_projection_centre_eq2():

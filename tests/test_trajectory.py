@@ -380,8 +380,17 @@ def test_sample_project_regenerates_and_calibrates(tmp_path):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     mod.make(tmp_path)
-    for name in ("trajectory.sbet", "events.txt", "at_eo.txt", "project.dgcal", "README.md"):
+    for name in ("events.txt", "at_eo.txt", "project.dgcal", "README.md"):
         assert (tmp_path / name).read_bytes() == (SAMPLE / name).read_bytes(), name
+    # The binary trajectory to the last few bits: the engine's ECEF-to-geodetic
+    # may round differently between versions (heights of the committed file
+    # are from a version 5e-9 m less exact).
+    new, committed = (np.fromfile(folder / "trajectory.sbet", dtype="<f8").reshape(-1, 17)
+                      for folder in (tmp_path, SAMPLE))
+    assert new.shape == committed.shape
+    # time; latitude, longitude (rad); height (m); velocities; angles; the rest
+    atol = np.r_[0.0, 1e-14, 1e-14, 1e-7, np.full(13, 1e-10)]
+    assert np.all(np.abs(new - committed) <= atol)
     assert (SAMPLE / "trajectory.sbet").stat().st_size < 5_000_000
     project = Project.load(SAMPLE / "project.dgcal")
     data = load_project_data(project)

@@ -24,6 +24,10 @@ from .rotations import rot_z
 
 #: NED to ENU, the paper's ``R(pi, 0, -pi/2)``.
 NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+#: Half the latitude step of :meth:`GridFrame.convergence` (about 64 m): the
+#: truncation error (step squared) and the rounding of the grid coordinates
+#: (1e-9 m over the step) are both below 1e-9 degrees.
+CONVERGENCE_STEP_RAD = 1e-5
 
 
 @dataclass(frozen=True)
@@ -68,21 +72,32 @@ def geodetic_to_ecef(
 def ecef_to_geodetic(xyz_m: ArrayLike, ell: Ellipsoid = WGS84) -> np.ndarray:
     """ECEF ``(N, 3)`` m to latitude, longitude (radians), height (m), ``(N, 3)``.
 
-    Bowring's formula with two refinements: below 1e-9 m for aircraft heights.
+    Bowring's method, iterated twice: from the reduced latitude ``u``
+    (``tan u = (a/b) z/p`` to start, then ``tan u = (b/a) tan B``),
+    ``tan B = (z + e'^2 b sin^3 u) / (p - e^2 a cos^3 u)``; sines and cosines of
+    ``u`` by normalising, so no division by zero at the poles. Height
+    ``h = p cos B + z sin B - a sqrt(1 - e^2 sin^2 B)``. Errors below 1e-15 rad
+    and 1e-8 m from -1 km to 20 km above the ellipsoid.
     """
     xyz = np.asarray(xyz_m, dtype=float)
     x, y, z = xyz[..., 0], xyz[..., 1], xyz[..., 2]
+    a, e2 = ell.a_m, ell.e2
+    b_over_a = np.sqrt(1.0 - e2)
+    ep2_b = e2 / (1.0 - e2) * a * b_over_a  # e'^2 b
+    e2_a = e2 * a
     p = np.hypot(x, y)
     lon = np.arctan2(y, x)
-    lat = np.arctan2(z, p * (1.0 - ell.e2))
-    for _ in range(4):
-        s = np.sin(lat)
-        n = ell.a_m / np.sqrt(1.0 - ell.e2 * s * s)
-        h = p / np.cos(lat) - n
-        lat = np.arctan2(z, p * (1.0 - ell.e2 * n / (n + h)))
+    su, cu = z, b_over_a * p  # proportional to sin u, cos u
+    for _ in range(2):
+        r = np.hypot(su, cu)
+        su = su / r
+        cu = cu / r
+        num = z + ep2_b * su * su * su
+        den = p - e2_a * cu * cu * cu
+        su, cu = b_over_a * num, den
+    lat = np.arctan2(num, den)
     s = np.sin(lat)
-    n = ell.a_m / np.sqrt(1.0 - ell.e2 * s * s)
-    h = p / np.cos(lat) - n
+    h = p * np.cos(lat) + z * s - a * np.sqrt(1.0 - e2 * s * s)
     return np.stack([lat, lon, h], axis=-1)
 
 
@@ -200,7 +215,6 @@ class GridFrame:
         if not self.crs.is_projected:
             raise ValueError(f"{crs_text} is not a projected CRS")
         self.ell = Ellipsoid.of_crs(self.crs)
-        self._proj = pyproj.Proj(self.crs)
 
     def to_geodetic(self, en_m: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Easting, northing ``(N, 2)`` to latitude, longitude in radians."""
@@ -214,9 +228,28 @@ class GridFrame:
         return np.stack([np.asarray(e, float), np.asarray(n, float)], axis=-1)
 
     def convergence(self, lat: ArrayLike, lon: ArrayLike) -> np.ndarray:
-        """Meridian convergence ``gamma`` in radians (clockwise, true to grid north)."""
-        f = self._proj.get_factors(np.degrees(lon), np.degrees(lat))
-        return np.radians(np.asarray(f.meridian_convergence, dtype=float))
+        """Meridian convergence ``gamma`` in radians (clockwise, true to grid north).
+
+        The grid direction of the meridian, ``atan2(-dE, dN)`` over a central
+        difference of the projection at ``lat +- CONVERGENCE_STEP_RAD``: one
+        transform of ``2 N`` points. (PROJ's ``get_factors`` differentiates
+        numerically too, and computes every distortion factor besides; this is
+        a third of its cost and agrees with its ``meridian_convergence`` to 1e-9
+        degrees.)
+        """
+        lat = np.asarray(lat, dtype=float)
+        lon_deg = np.degrees(np.asarray(lon, dtype=float))
+        shape = np.broadcast_shapes(lat.shape, lon_deg.shape)
+        lat = np.broadcast_to(lat, shape).ravel()
+        lon_deg = np.broadcast_to(lon_deg, shape).ravel()
+        h = CONVERGENCE_STEP_RAD
+        both_lat = np.degrees(np.clip(np.concatenate([lat + h, lat - h]), -np.pi / 2, np.pi / 2))
+        e, n = _from_geodetic(self.crs_text).transform(np.concatenate([lon_deg, lon_deg]),
+                                                       both_lat)
+        e = np.asarray(e, dtype=float)
+        n = np.asarray(n, dtype=float)
+        k = lat.size
+        return np.arctan2(e[k:] - e[:k], n[:k] - n[k:]).reshape(shape)
 
     def enu_to_grid(self, lat: ArrayLike, lon: ArrayLike) -> np.ndarray:
         """``R_ENU^grid = Rz(gamma)`` at each point, ``(N, 3, 3)``."""
