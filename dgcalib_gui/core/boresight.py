@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .rotations import exp_so3, matrix_to_xyz, times_constant, xyz_to_matrix
+from .rotations import exp_so3, matrix_to_xyz, times_constant, wrap_rad, xyz_to_matrix
 
 #: The paper's mounting: camera x forward, y left, z up.
 M_PAPER = np.diag([1.0, -1.0, -1.0])
@@ -304,7 +304,7 @@ def grouped_sigma(per_image_rad: np.ndarray, group: np.ndarray, n_groups: int) -
     starts = np.flatnonzero(np.r_[True, g_sorted[1:] != g_sorted[:-1]])
     first[g_sorted[starts]] = per_image_rad[order[starts]]
     ref = first[group]
-    unwrapped = ref + np.remainder(per_image_rad - ref + np.pi, 2 * np.pi) - np.pi
+    unwrapped = ref + wrap_rad(per_image_rad - ref)
     _, std, count = grouped_mean_std(unwrapped, group, n_groups)
     with np.errstate(invalid="ignore", divide="ignore"):
         return std / np.sqrt(count)[:, None]

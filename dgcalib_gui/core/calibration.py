@@ -21,7 +21,7 @@ from ..errors import Cancelled
 from . import boresight, strips
 from .geometry import FrameSettings, Geometry, Observations, compute_geometry
 from .outliers import flag_outliers
-from .rotations import matrix_to_xyz
+from .rotations import matrix_to_xyz, wrap_rad
 from .system import (
     SystemResult,
     SystemSettings,
@@ -352,7 +352,7 @@ def calibrate(
         # per-strip sigmas from the pooled within-strip scatter (one-way analysis
         # of variance): a strip's own 9 to 15 images would make the chi-square heavy-tailed
         ins = used_in_strip & image_enabled
-        dev = np.angle(np.exp(1j * (angles[ins] - per_strip.angles_rad[group[ins]])))
+        dev = wrap_rad(angles[ins] - per_strip.angles_rad[group[ins]])
         dof_w = int(ins.sum()) - int(np.count_nonzero(np.bincount(group[ins],
                                                                   minlength=n_strips)))
         pooled = np.sqrt(np.sum(dev**2, axis=0) / dof_w) if dof_w > 0 else np.full(3, np.nan)

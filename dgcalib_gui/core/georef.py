@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike
 
 from .frames import NED_TO_ENU, ecef_to_geodetic, enu_to_ecef_matrix
 from .geometry import FrameChain, FrameSettings
-from .rotations import matrix_to_opk, rph_to_matrix, skew, xyz_to_matrix
+from .rotations import matrix_to_opk, rph_to_matrix, skew, wrap_rad, xyz_to_matrix
 
 #: Default navigation accuracy (1 sigma) when neither the project nor the caller
 #: gives one: a post-processed survey-grade GNSS/IMU (Applanix POS AV 510 class):
@@ -386,7 +386,7 @@ def georef_check(eo: ExteriorOrientation, at_id: np.ndarray, at_xyz_m: np.ndarra
     """RMS and mean of georef minus AT for the images in both (matched by id)."""
     _, ie, ia = np.intersect1d(eo.image_id, np.asarray(at_id).astype(str), assume_unique=True,
                                return_indices=True)
-    d_opk = np.angle(np.exp(1j * (eo.opk_rad[ie] - at_opk_rad[ia])))
+    d_opk = wrap_rad(eo.opk_rad[ie] - at_opk_rad[ia])
     d_xyz = eo.xyz_m[ie] - at_xyz_m[ia]
     n = int(ie.size)
 

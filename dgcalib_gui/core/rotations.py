@@ -39,6 +39,11 @@ def _stack(rows: list[list[ArrayLike]]) -> np.ndarray:
     return out
 
 
+def wrap_rad(a: ArrayLike) -> np.ndarray:
+    """Angles (radians) wrapped into ``[-pi, pi)``."""
+    return np.remainder(np.asarray(a, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+
+
 def times_constant(R: np.ndarray, M: ArrayLike) -> np.ndarray:
     """``R @ M`` for a stack ``R`` ``(..., 3, 3)`` and one ``(3, 3)`` matrix ``M``.
 

@@ -53,6 +53,22 @@ def _gamma_q_fraction(a: float, x: float) -> float:
     return math.exp(-x + a * math.log(x) - math.lgamma(a)) * h
 
 
+def chi2_critical(p: float, dof: int) -> float:
+    """``x`` with ``chi2_sf(x, dof) = p`` (``0 < p < 1``), by bisection to 1e-12 relative."""
+    lo, hi = 0.0, float(dof) + 10.0
+    while chi2_sf(hi, dof) > p:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if chi2_sf(mid, dof) > p:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo <= 1e-12 * hi:
+            break
+    return 0.5 * (lo + hi)
+
+
 def chi2_sf(x: float, dof: int) -> float:
     """``P(X > x)`` for ``X`` chi-square with ``dof`` degrees of freedom."""
     if dof <= 0:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .rotations import wrap_rad
+
 UNASSIGNED = ""
 
 
@@ -39,7 +41,7 @@ def detect_strips(
     order = np.argsort(time_s, kind="stable")
     t = time_s[order]
     h = np.asarray(heading_rad, dtype=float)[order]
-    turn = np.abs(np.angle(np.exp(1j * (h[1:] - h[:-1]))))
+    turn = np.abs(wrap_rad(h[1:] - h[:-1]))
     new = (np.diff(t) > max_gap_s) | (turn > np.radians(max_turn_deg))
     number = np.concatenate([[1], 1 + np.cumsum(new)])
     ids = [str(i) for i in range(1, int(number[-1]) + 1)]

@@ -35,7 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .stats import chi2_sf, two_sided_critical
+from .rotations import wrap_rad
+from .stats import chi2_critical, chi2_sf, two_sided_critical
 
 SHIFT_MODELS = ("none", "common", "block", "strip", "strip-drift")
 VIF_MAX = 100.0
@@ -371,7 +372,7 @@ def boresight_drift(per_image_rad: np.ndarray, block_angles_rad: np.ndarray,
         sxx = float(np.sum(t * t))
         if sxx <= 0:
             continue
-        y = np.degrees(np.angle(np.exp(1j * (per_image_rad[m] - block_angles_rad[b]))))
+        y = np.degrees(wrap_rad(per_image_rad[m] - block_angles_rad[b]))
         slope = (t @ (y - y.mean(axis=0))) / sxx
         res = y - y.mean(axis=0) - np.outer(t, slope)
         s = np.sqrt(np.sum(res**2, axis=0) / (m.sum() - 2))
@@ -398,13 +399,14 @@ def strip_consistency(strip_angles_rad: np.ndarray, strip_sigma_rad: np.ndarray,
     idx = np.flatnonzero(ok)
     if idx.size < 2:
         return StripConsistency(0.0, 0, 1.0, [], [])
-    d = np.angle(np.exp(1j * (strip_angles_rad[idx] - block_angles_rad[strip_block[idx]])))
+    d = wrap_rad(strip_angles_rad[idx] - block_angles_rad[strip_block[idx]])
     contrib = np.sum((d / strip_sigma_rad[idx]) ** 2, axis=1)
     chi2 = float(contrib.sum())
     n_blocks = len(set(strip_block[idx].tolist()))
     dof = 3 * (idx.size - n_blocks)
     order = np.argsort(-contrib)
     worst = [strip_ids[idx[i]] for i in order[:3]]
-    deviating = [strip_ids[idx[i]] for i in order
-                 if chi2_sf(float(contrib[i]), 3) < alpha / idx.size]
+    # p < alpha / S  <=>  contribution above the 3-dof critical value
+    critical = chi2_critical(alpha / idx.size, 3)
+    deviating = [strip_ids[idx[i]] for i in order[:int(np.count_nonzero(contrib > critical))]]
     return StripConsistency(chi2, dof, chi2_sf(chi2, dof), worst, deviating)
