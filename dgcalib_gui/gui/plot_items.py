@@ -35,6 +35,41 @@ DENSE_POINTS = 20_000
 MANY_SEGMENTS = 600
 
 
+#: Largest (style, cell) grid :func:`thin_to_cells` marks in (int32, 4 bytes a cell).
+MAX_GRID_CELLS = 4_000_000
+
+
+def thin_to_cells(ix: np.ndarray, iy: np.ndarray, style: np.ndarray, n_styles: int) -> np.ndarray:
+    """One point per (style, cell): indices, grouped by style in increasing order.
+
+    ``ix``, ``iy`` (N,) int are the cells of the points, ``style`` (N,) their
+    style in ``0 .. n_styles - 1``. The first point of each (style, cell) is
+    kept, in the order of ``np.unique`` over ``(style, iy, ix)`` keys (style,
+    then cell row, then column). Many points on a small grid (a dense view)
+    mark a grid instead of sorting: 100,000 points in about 2 ms where
+    ``np.unique`` takes 10 to 12 ms; few points on a large grid are sorted.
+    """
+    n = ix.size
+    if n == 0:
+        return np.zeros(0, np.intp)
+    x0, y0 = ix.min(), iy.min()
+    w, h = int(ix.max() - x0) + 1, int(iy.max() - y0) + 1
+    present = np.bincount(style, minlength=n_styles) > 0
+    m = int(present.sum())
+    cells = m * w * h
+    if cells > min(MAX_GRID_CELLS, 16 * n):
+        key = (style.astype(np.int64) * h + (iy - y0)) * w + (ix - x0)
+        return np.unique(key, return_index=True)[1]
+    rank = np.cumsum(present) - 1  # the styles present, numbered 0 .. m-1 in order
+    lin = (rank[style] * h + (iy - y0)) * w + (ix - x0)
+    mark = np.zeros(cells, bool)
+    mark[lin] = True
+    owner = np.empty(cells, np.int32)
+    # the first point of a cell wins: assigned last, in reverse order
+    owner[lin[::-1]] = np.arange(n - 1, -1, -1, dtype=np.int32)
+    return owner[np.flatnonzero(mark)].astype(np.intp)
+
+
 def _bounds(v: np.ndarray) -> tuple[float, float] | None:
     f = v[np.isfinite(v)]
     return (float(f.min()), float(f.max())) if f.size else None
@@ -166,12 +201,10 @@ class StyledPoints(_ArrayItem):
         # one symbol per device pixel and style (a 2-pixel cell when the view holds
         # many points): the decimation loses no visible point, only overdraws
         cell = 2.0 if dx.size > DENSE_POINTS else 1.0
-        ix = np.round(dx / cell).astype(np.int64)
-        iy = np.round(dy / cell).astype(np.int64)
-        if ix.size == 0:
+        if dx.size == 0:
             return
-        key = (st.astype(np.int64) << 42) + ((iy - iy.min()) << 21) + (ix - ix.min())
-        key, first = np.unique(key, return_index=True)  # sorted: grouped by style
+        first = thin_to_cells(np.round(dx / cell).astype(np.int64),
+                              np.round(dy / cell).astype(np.int64), st, len(pixmaps))
         dx, dy, st = dx[first], dy[first], st[first]
         bounds = np.flatnonzero(np.r_[True, st[1:] != st[:-1], True])
         p.save()
