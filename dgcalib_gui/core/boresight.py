@@ -202,6 +202,7 @@ def estimate(
     n_groups: int,
     method: str = "iterated",
     per_image_rad: np.ndarray | None = None,
+    R_i: np.ndarray | None = None,
     max_iterations: int = 30,
     tol_rad: float = 1e-13,
 ) -> BoresightEstimate:
@@ -221,6 +222,8 @@ def estimate(
     method : {"iterated", "paper-linear"}
     per_image_rad : (N, 3) ndarray, optional
         Per-image ``(ex, ey, ez)`` for the sigma; computed when not given.
+    R_i : (N, 3, 3) ndarray, optional
+        :func:`misalignment_matrices` of these images, when already computed.
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
@@ -228,12 +231,12 @@ def estimate(
     group = np.asarray(group, dtype=np.intp)
     reduced = times_constant(R_c_m, M.T)  # camera attitude with the mounting taken out
     count = np.bincount(group, minlength=n_groups)
-    R_i = None
     if method == "iterated":
         # Start at the fixed point, the chordal mean of the per-image
         # misalignments; the eq. (7) step below then only confirms it (one step
         # below the tolerance, unless the start was off).
-        R_i = np.swapaxes(R_b_m, -1, -2) @ reduced  # misalignment_matrices
+        if R_i is None:
+            R_i = np.swapaxes(R_b_m, -1, -2) @ reduced  # misalignment_matrices
         E = grouped_chordal_mean(R_i, group, n_groups)
     else:
         E = np.broadcast_to(np.eye(3), (n_groups, 3, 3)).copy()

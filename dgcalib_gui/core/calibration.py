@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import Cancelled
-from . import boresight, strips
+from . import boresight, parallel, strips
 from .geometry import FrameSettings, Geometry, Observations, compute_geometry
 from .outliers import flag_outliers
 from .rotations import matrix_to_xyz, wrap_rad
@@ -281,16 +281,23 @@ def calibrate(
     used_in_strip = in_strip & ~exclude & (~outlier | include)
     used = used_in_strip & image_enabled
 
-    step(0.7, "block estimate")
+    step(0.7, "block and strip estimates")
     sel = np.flatnonzero(used)
-    block = boresight.estimate(geometry.R_c_m[sel], geometry.R_b_m[sel], M,
-                               np.zeros(sel.size, np.intp), 1, settings.method,
-                               per_image_rad=angles[sel])
-    step(0.85, "strip estimates")
     sel_s = np.flatnonzero(used_in_strip)
-    per_strip = boresight.estimate(geometry.R_c_m[sel_s], geometry.R_b_m[sel_s], M,
-                                   group[sel_s], max(n_strips, 1), settings.method,
-                                   per_image_rad=angles[sel_s])
+    block_ids, block_index = block_indices(obs.block, n)
+
+    def estimate_of(rows: np.ndarray, of_group: np.ndarray, n_groups: int):
+        return lambda: boresight.estimate(
+            geometry.R_c_m[rows], geometry.R_b_m[rows], M, of_group, n_groups,
+            settings.method, per_image_rad=angles[rows], R_i=R_i[rows])
+
+    # the block, every strip and (for several blocks) every block: independent
+    # estimates, computed side by side on the cores (core/parallel.py)
+    tasks = [estimate_of(sel, np.zeros(sel.size, np.intp), 1),
+             estimate_of(sel_s, group[sel_s], max(n_strips, 1))]
+    if len(block_ids) > 1:
+        tasks.append(estimate_of(sel, block_index[sel], len(block_ids)))
+    block, per_strip, *by_block = parallel.run(*tasks)
     pc_mean, pc_std, _ = boresight.grouped_mean_std(geometry.pc_residual_m[sel_s],
                                                     group[sel_s], max(n_strips, 1))
     heading = strips.mean_heading_deg(obs.nav_rph_rad[in_strip, 2], group[in_strip],
@@ -313,15 +320,12 @@ def calibrate(
     ]
 
     step(0.9, "blocks and system calibration")
-    block_ids, block_index = block_indices(obs.block, n)
     if len(block_ids) == 1:  # the same images in one group: the block estimate again
         per_block = boresight.BoresightEstimate(
             block.R.copy(), block.angles_rad.copy(), block.sigma_rad.copy(), block.n.copy(),
             block.iterations)
     else:
-        per_block = boresight.estimate(geometry.R_c_m[sel], geometry.R_b_m[sel], M,
-                                       block_index[sel], len(block_ids), settings.method,
-                                       per_image_rad=angles[sel])
+        per_block = by_block[0]
     terrain = np.array([settings.terrain_height_m.get(b, np.nan) for b in block_ids], float)
     height_above_ground = geometry.at_height_m - terrain[block_index]
     block_results = []

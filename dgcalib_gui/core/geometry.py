@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import parallel
 from .frames import (
     NED_TO_ENU,
     Ellipsoid,
@@ -176,23 +177,28 @@ def compute_geometry(
 ) -> Geometry:
     """Attitudes and projection centres of every image in the AT frame."""
     chain = FrameChain.of(frame)
-    R_b_enu = NED_TO_ENU @ rph_to_matrix(obs.nav_rph_rad)
-    # Eq. (2) with the body attitude at the navigation point, then every frame
-    # (local ENU, meridian convergence) at the camera projection centre.
-    pc_nav = chain.camera_centre(
-        obs.nav_llh, R_b_enu, np.subtract(lever_camera_m, lever_gnss_m, dtype=float))
-    llh_c = ecef_to_geodetic(pc_nav, chain.ell)
-    lat, lon = llh_c[:, 0], llh_c[:, 1]
-    R_enu_e = enu_to_ecef_matrix(lat, lon)
-    R_b_e = R_enu_e @ R_b_enu
-    R_enu_m, convergence = chain.enu_to_frame(lat, lon, R_enu_e)
-    R_b_m = R_enu_m @ R_b_enu
-    if chain.grid is not None:
-        pc_at = chain.grid.to_ecef(obs.at_xyz_m)
-    else:
-        pc_at = chain.plane.to_ecef(obs.at_xyz_m)
+
+    def navigation_side():
+        R_b_enu = NED_TO_ENU @ rph_to_matrix(obs.nav_rph_rad)
+        # Eq. (2) with the body attitude at the navigation point, then every frame
+        # (local ENU, meridian convergence) at the camera projection centre.
+        pc_nav = chain.camera_centre(
+            obs.nav_llh, R_b_enu, np.subtract(lever_camera_m, lever_gnss_m, dtype=float))
+        llh_c = ecef_to_geodetic(pc_nav, chain.ell)
+        lat, lon = llh_c[:, 0], llh_c[:, 1]
+        R_enu_e = enu_to_ecef_matrix(lat, lon)
+        R_enu_m, convergence = chain.enu_to_frame(lat, lon, R_enu_e)
+        return R_b_enu, pc_nav, R_enu_e, R_enu_e @ R_b_enu, R_enu_m @ R_b_enu, convergence
+
+    def at_side():
+        plane_or_grid = chain.grid if chain.grid is not None else chain.plane
+        return opk_to_matrix(obs.at_opk_rad), plane_or_grid.to_ecef(obs.at_xyz_m)
+
+    # independent until the residual: side by side on the cores (core/parallel.py)
+    (R_b_enu, pc_nav, R_enu_e, R_b_e, R_b_m, convergence), (R_c_m, pc_at) = parallel.run(
+        navigation_side, at_side)
     return Geometry(
-        R_c_m=opk_to_matrix(obs.at_opk_rad),
+        R_c_m=R_c_m,
         R_b_m=R_b_m,
         R_b_enu=R_b_enu,
         R_b_e=R_b_e,

@@ -23,6 +23,8 @@ from statistics import NormalDist
 
 import numpy as np
 
+from . import parallel
+
 MAD_TO_SIGMA = 1.482602218505602
 MIN_STRIP_SIZE = 3
 
@@ -74,9 +76,13 @@ def sorted_order(values: np.ndarray, group: np.ndarray, n_groups: int) -> np.nda
     values = np.asarray(values, dtype=float)
     g = group.astype(np.uint16) if n_groups <= np.iinfo(np.uint16).max + 1 else group
     out = np.empty(values.shape[::-1], dtype=np.intp)
-    for j, column in enumerate(np.ascontiguousarray(values.T)):
-        by_value = np.argsort(column)
+    columns = np.ascontiguousarray(values.T)
+
+    def sort_column(j: int) -> None:
+        by_value = np.argsort(columns[j])
         out[j] = by_value[np.argsort(g[by_value], kind="stable")]
+
+    parallel.map_arrays(sort_column, range(values.shape[1]))  # columns side by side
     return out.T
 
 
@@ -127,7 +133,8 @@ def leave_one_out_residuals(values: np.ndarray, group: np.ndarray, mask: np.ndar
     rest = np.flatnonzero(~mask)
     columns = np.ascontiguousarray(values.T)
     resid_t = np.empty((ncol, n))  # column by column: contiguous scatters
-    for j in range(ncol):
+
+    def one_column(j: int) -> None:  # writes column j of med and row j of resid_t only
         column = columns[j]
         o = order[:, j]  # (order is a transposed (m, N) array: rows are contiguous)
         o = o[mask[o]]  # the masked images by group, then value
@@ -135,6 +142,8 @@ def leave_one_out_residuals(values: np.ndarray, group: np.ndarray, mask: np.ndar
         med[has, j] = 0.5 * (vs[lo_med] + vs[hi_med])
         resid_t[j, o] = np.where(ok, vs - 0.5 * (vs[at_lo] + vs[at_hi]), np.nan)
         resid_t[j, rest] = column[rest] - med[group[rest], j]
+
+    parallel.map_arrays(one_column, range(ncol))  # columns side by side
     resid = np.ascontiguousarray(resid_t.T)
     m_out[idx] = count[group[idx]] - 1
     with np.errstate(divide="ignore", invalid="ignore"):
