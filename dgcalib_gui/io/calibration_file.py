@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import SOFTWARE
+from ..core import parallel
 from ..core.calibration import CalibrationResult, CalibrationSettings
 from ..core.system import ALPHA as ALPHA_LEVEL
 from ..errors import InputError
@@ -249,22 +250,26 @@ class ImageRecords(Sequence):
             def c(text: str, m: int = m):
                 return json_text.constant(text, m)
 
+            # the columns' text side by side on the cores (core/parallel.py)
+            ids, strips, times, a0, a1, a2, p0, p1, p2 = parallel.run(
+                lambda: json_text.string_block(self.image_id[a:b]),
+                lambda: json_text.string_block(self.strip[a:b]),
+                lambda: json_text.float_block(self.time_s[a:b], "null"),
+                *(lambda col=col: json_text.float_block(col) for col in ang.T),
+                *(lambda col=col: json_text.float_block(col) for col in pc.T))
             blocks = [
-                c(f'{i2}{{"id": '), json_text.string_block(self.image_id[a:b]),
-                c(', "strip": '), json_text.string_block(self.strip[a:b]),
-                c(', "time": '), json_text.float_block(self.time_s[a:b], "null"),
+                c(f'{i2}{{"id": '), ids, c(', "strip": '), strips, c(', "time": '), times,
                 c(', "used": '), json_text.choice_block(self.used[a:b], "true", "false"),
                 c(', "outlier": '),
                 json_text.choice_block(self.outlier[a:b], "true", "false"),
-                c(', "angles_deg": ['), json_text.float_block(ang[:, 0]),
-                c(", "), json_text.float_block(ang[:, 1]),
-                c(", "), json_text.float_block(ang[:, 2]),
-                c('], "pc_residual_m": ['), json_text.float_block(pc[:, 0]),
-                c(", "), json_text.float_block(pc[:, 1]),
-                c(", "), json_text.float_block(pc[:, 2]),
+                c(', "angles_deg": ['), a0, c(", "), a1, c(", "), a2,
+                c('], "pc_residual_m": ['), p0, c(", "), p1, c(", "), p2,
                 c("]},\n"),
             ]
-            text = json_text.join_rows(blocks)
+            half = m // 2
+            text = b"".join(parallel.run(
+                lambda: json_text.join_rows([blk[:half] for blk in blocks]),
+                lambda: json_text.join_rows([blk[half:] for blk in blocks])))
             yield text[:-2] if b == n else text  # no comma after the last record
         yield f"\n{i1}]".encode()
 
