@@ -51,3 +51,20 @@ def test_nested_calls_run_inline(monkeypatch):
     monkeypatch.setenv("DGCALIB_THREADS", "2")
     inner = [lambda i=i: parallel.run(lambda: i, lambda: i + 10) for i in range(4)]
     assert parallel.run(*inner) == [[i, i + 10] for i in range(4)]
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs os.fork")
+def test_forked_child_gets_a_pool_of_its_own(monkeypatch):
+    import os
+
+    monkeypatch.setenv("DGCALIB_THREADS", "2")
+    parallel.run(lambda: 1, lambda: 2)  # the parent's pool exists now
+    pid = os.fork()
+    if pid == 0:  # child: the parent's pool threads are gone; must not hang
+        ok = False
+        try:
+            ok = parallel.run(lambda: 1, lambda: 2) == [1, 2]
+        finally:
+            os._exit(0 if ok else 1)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0

@@ -14,6 +14,7 @@ of worker threads; the results are the same as when run one after the other
   tasks never wait for the pool they occupy (no deadlock).
 - The caller works through the tasks too, beside the pool's threads.
 - An exception in a task is raised in the caller (the first one, in task order).
+- A forked child process starts with no pool (it has none of the threads).
 """
 
 from __future__ import annotations
@@ -54,6 +55,17 @@ def _get_pool(n: int) -> ThreadPoolExecutor:
             _pool = ThreadPoolExecutor(max(1, n - 1), thread_name_prefix="dgcalib-numpy",
                                        initializer=_mark_pool_thread)
         return _pool
+
+
+def _forget_pool_in_child() -> None:
+    """After ``fork`` the child has none of the parent's threads: start afresh."""
+    global _pool, _pool_lock
+    _pool = None
+    _pool_lock = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool_in_child)
 
 
 def run(*tasks: Callable[[], Any]) -> list[Any]:
