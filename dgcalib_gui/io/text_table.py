@@ -27,10 +27,24 @@ Text rules
 
 Speed
 -----
-Files without quotes are split with ``str.split``; numeric columns are parsed by
-:func:`numpy.loadtxt` (C speed, also for quoted files), string columns by one
-list comprehension. Only when that fails does a slow per-field pass run, to find
-the first bad line and field for the message.
+A file of printable ASCII (tabs, ``\\n`` or ``\\r\\n`` line ends, an optional UTF-8
+byte-order mark) without quote characters is read in bulk (:class:`_Bulk`): its
+bytes are scanned with numpy for the line ends, the data lines and the field
+boundaries; the numeric fields of the plain decimal form ``[+-]digits[.digits]``
+(at most 16 characters besides the sign, a mantissa up to 2**53) are converted
+without a per-line Python step (exactly: a mantissa of at most 2**53 divided by
+a power of ten up to 10**16 is one correctly rounded division, the value
+``float()`` gives), and text columns of such files are cut out of the bytes.
+The Python lines of such a file are made only when something asks for them.
+Whenever the bulk path meets anything else (another byte, a quote, a lone CR,
+an exponent, NaN, a short row, an empty field, ...) it steps aside and the
+general path below runs on the whole table, so that the results and every
+message stay those of the general path.
+
+In general, files without quotes are split with ``str.split``; numeric columns
+are parsed by :func:`numpy.loadtxt` (C speed, also for quoted files), string
+columns by one list comprehension. Only when that fails does a slow per-field
+pass run, to find the first bad line and field for the message.
 """
 
 from __future__ import annotations
@@ -41,11 +55,11 @@ import gc
 import os
 import re
 import warnings
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 from dgcalib_gui.errors import InputError
 from dgcalib_gui.io.text_columns import (  # re-exported: one import point for readers
@@ -82,7 +96,6 @@ _QUOTE_OPENER = re.compile(r"""(?:^|[\s;,])(["'])""", re.MULTILINE)
 _QUOTED = re.compile(r""""[^"\n]*"|'[^'\n]*'""")
 
 
-@dataclass
 class TextTable:
     """The data lines of a text file, ready to be split into columns.
 
@@ -95,7 +108,9 @@ class TextTable:
     header_line : int or None
         1-based line number of the header.
     lines : list of str
-        The text of each data row (header, comments and blank lines left out).
+        The text of each data row (header, comments and blank lines left out);
+        stripped of blanks, except in tab-separated files. For a file read in
+        bulk, made on first use.
     line : (N,) ndarray of int
         1-based line number in the file of each data row.
     separator : str
@@ -105,21 +120,53 @@ class TextTable:
         quoted fields.
     """
 
-    path: str
-    header: list[str] | None
-    header_line: int | None
-    lines: list[str]
-    line: np.ndarray
-    separator: str
-    quote: str | None
-    _rows: list[list[str]] | None = field(default=None, repr=False)
+    def __init__(
+        self,
+        path: str,
+        header: list[str] | None,
+        header_line: int | None,
+        lines: list[str] | None,
+        line: np.ndarray,
+        separator: str,
+        quote: str | None,
+        bulk: _Bulk | None = None,
+    ) -> None:
+        self.path = path
+        self.header = header
+        self.header_line = header_line
+        self.line = line
+        self.separator = separator
+        self.quote = quote
+        self._lines = lines
+        self._bulk = bulk
+        self._rows: list[list[str]] | None = None
+
+    def __repr__(self) -> str:
+        return (
+            f"TextTable(path={self.path!r}, header={self.header!r}, rows={len(self)},"
+            f" separator={self.separator!r}, quote={self.quote!r})"
+        )
+
+    @property
+    def lines(self) -> list[str]:
+        if self._lines is None:
+            assert self._bulk is not None
+            self._lines = self._bulk.lines(strip=self.separator != "\t")
+        return self._lines
 
     def __len__(self) -> int:
-        return len(self.lines)
+        return len(self.line)
+
+    def line_text(self, row: int) -> str:
+        """``lines[row]``, without making every line of a table read in bulk."""
+        if self._lines is None and self._bulk is not None:
+            text = self._bulk.text(row)
+            return text if self.separator == "\t" else text.strip()
+        return self.lines[row]
 
     def fields_of(self, row: int) -> list[str]:
         """The fields of one data row (0-based row index), as read."""
-        return _split_line(self.lines[row], self.separator, self.quote)
+        return _split_line(self.line_text(row), self.separator, self.quote)
 
     def rows(self) -> list[list[str]]:
         """The fields of every data row (computed once, then cached)."""
@@ -283,6 +330,368 @@ def _comment_header(
     return None
 
 
+# ----------------------------------------------------------------- bulk path
+#
+# A file of printable ASCII without quotes, read with numpy from its bytes. Every
+# function here returns None (or the reader falls back) as soon as something is
+# not of the plain kind it handles; the general path then decides, so that the
+# results and the messages are always those of the general path.
+
+#: Switch for the tests (which compare both paths): False reads every file the general way.
+BULK = True
+
+_PAD = 16  # blank bytes before and after a file's bytes in _Bulk.u
+_MAX_STEPS = 256  # leading or trailing blanks stepped over per line or field
+_CHUNK = 1 << 14  # rows converted per step (the temporaries stay in the cache)
+_BLANK = 32  # bytes <= this in a bulk buffer: space, tab, CR, LF
+_U64 = np.dtype("<u8")
+_BYTE_MASK = np.uint64(0x000000FF000000FF)
+_MUL1 = np.uint64(100 + (1000000 << 32))
+_MUL2 = np.uint64(1 + (10000 << 32))
+_GATHER_BITS = np.uint64(0x0102040810204080)  # 0/1 bytes to the bits of the top byte
+
+
+def _tables() -> tuple[np.ndarray, ...]:
+    """The bulk number tables (see :func:`_bulk_numbers`).
+
+    ``keep[n]``: 16 bytes, the last n of them 0xff. ``code[mask]`` for the 16-bit
+    mask of the bytes holding a dot: the digits after it (0..15), 16 for no dot,
+    255 for several; by code, ``10**(k + 1)`` (10**17 without a dot: no digit is
+    taken out), ``9 * 10**k`` and ``10.0**k``.
+    """
+    keep = np.zeros((17, 16), np.uint8)
+    for n in range(17):
+        keep[n, 16 - n :] = 0xFF
+    mask = np.arange(1 << 16)
+    code = np.full(1 << 16, 255, np.uint8)
+    code[0] = 16
+    for i in range(16):
+        code[1 << i] = 15 - i
+    assert np.bitwise_count(mask[code < 16]).max() == 1
+    k = np.arange(17)
+    divisor = np.array([10 ** (i + 1) for i in range(16)] + [10**17], dtype=np.uint64)
+    nines = np.array([9 * 10**i for i in range(16)] + [0], dtype=np.uint64)
+    scale = np.array([float(10**i) for i in range(16)] + [1.0])
+    assert len(k) == len(divisor) == len(nines) == len(scale)
+    return keep.view("V16").reshape(-1), code, divisor, nines, scale
+
+
+_KEEP, _DOT_CODE, _DOT_DIVISOR, _DOT_NINES, _DOT_SCALE = _tables()
+
+
+class _Bulk:
+    """The data rows of a file read in bulk: byte ranges of its padded bytes.
+
+    ``u`` holds the file's bytes (after a byte-order mark) with :data:`_PAD` blanks
+    before and after; row ``r`` is ``u[start[r]:end[r]]`` (line end excluded, not
+    stripped). ``sep`` is the separator byte, None for runs of blanks.
+    """
+
+    def __init__(self, u: np.ndarray, start: np.ndarray, end: np.ndarray, sep: int | None):
+        self.u = u
+        self.start = start
+        self.end = end
+        self.sep = sep
+        self._edges = np.empty(0, np.int64)
+        self._layout: np.ndarray | tuple[np.ndarray, np.ndarray] | None = None
+
+    def text(self, row: int) -> str:
+        return self.u[self.start[row] : self.end[row]].tobytes().decode("ascii")
+
+    def lines(self, strip: bool) -> list[str]:
+        text = self.u.tobytes().decode("ascii")
+        with _gc_paused():
+            out = [text[a:b] for a, b in zip(self.start.tolist(), self.end.tolist())]
+            return list(map(str.strip, out)) if strip else out
+
+    def without_first(self) -> _Bulk:
+        return _Bulk(self.u, self.start[1:], self.end[1:], self.sep)
+
+    def _split(self) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """The field boundaries of the rows, found once.
+
+        Runs of blanks: the boundaries are the token edges (start, end, start,
+        ...). A separator: its positions. When every row holds the same number M
+        of boundaries and nothing lies between the rows (checked: the first of each
+        row's M is in the row, so is the last, and the rows hold exactly N * M),
+        the (N, M) array of them; else each row's first index into
+        ``_edges`` and its number of boundaries.
+        """
+        if self._layout is None:
+            u = self.u
+            if self.sep is None:
+                blank = u <= _BLANK
+                edges = np.flatnonzero(blank[1:] != blank[:-1])
+                del blank
+                edges += 1
+                side = "right"  # the end of a token can be the end of its row
+            else:
+                edges = np.flatnonzero(u == self.sep)
+                side = "left"
+            self._edges = edges
+            n = len(self.start)
+            lo = int(np.searchsorted(edges, self.start[0]))
+            hi = int(np.searchsorted(edges, self.end[-1], side))
+            m = int(np.searchsorted(edges, self.end[0], side)) - lo  # in the first row
+            if m > 0 and hi - lo == n * m:
+                grid = edges[lo:hi].reshape(n, m)
+                if (grid[:, 0] >= self.start).all() and (grid[:, -1] <= self.end).all():
+                    self._layout = grid
+                    return grid
+            first = np.searchsorted(edges, self.start)
+            self._layout = (first, np.searchsorted(edges, self.end, side) - first)
+        return self._layout
+
+    def fields(
+        self, indices: Sequence[int], needed: int
+    ) -> tuple[Sequence[np.ndarray], Sequence[np.ndarray]] | None:
+        """(start, end) byte positions, K arrays of N, of the fields ``indices`` of every row.
+
+        None when a row has fewer than ``needed`` fields, or (with a separator) a
+        field has more blanks around it than are stepped over.
+        """
+        layout = self._split()
+        edges = self._edges
+        cols = np.asarray(indices, dtype=np.int64)[:, None]
+        if isinstance(layout, np.ndarray):
+            grid = layout.T
+            count = np.int64(grid.shape[0])
+
+            def boundary(k: np.ndarray) -> np.ndarray:
+                return grid[np.clip(k[:, 0], 0, count - 1)]
+
+        else:
+            first, count = layout
+
+            def boundary(k: np.ndarray) -> np.ndarray:
+                return edges[np.clip(first + k, 0, max(edges.size - 1, 0))]
+
+        n_fields = count // 2 if self.sep is None else count + 1
+        if np.min(n_fields) < needed:
+            return None
+        if self.sep is None:
+            if isinstance(layout, np.ndarray):  # views, no copies
+                return [layout[:, 2 * j] for j in indices], [layout[:, 2 * j + 1] for j in indices]
+            return boundary(2 * cols), boundary(2 * cols + 1)
+        if edges.size:
+            stop = np.where(cols == n_fields - 1, self.end, boundary(cols))
+            begin = np.where(cols == 0, self.start, boundary(cols - 1) + 1)
+        else:  # one field per row
+            stop = np.broadcast_to(self.end, (len(cols), len(self.end))).copy()
+            begin = np.broadcast_to(self.start, stop.shape).copy()
+        if not (_strip_blanks(self.u, begin, stop, 1) and _strip_blanks(self.u, stop, begin, -1)):
+            return None
+        return begin, stop
+
+
+def _strip_blanks(u: np.ndarray, pos: np.ndarray, other: np.ndarray, step: int) -> bool:
+    """Move ``pos`` (in place) over spaces and tabs toward ``other``; False when too many."""
+    assert pos.flags.c_contiguous
+    pos1, other1 = pos.reshape(-1), other.reshape(-1)
+    look = 0 if step > 0 else -1
+    todo = np.flatnonzero((pos1 != other1) & (u[pos1 + look] <= _BLANK))
+    for _ in range(_MAX_STEPS):
+        if not todo.size:
+            break
+        pos1[todo] += step
+        at = pos1[todo]
+        todo = todo[(at != other1[todo]) & (u[at + look] <= _BLANK)]
+    return not todo.size
+
+
+def _read_bulk(
+    path: str,
+    data: bytes,
+    numeric_positions: Sequence[int],
+    header: bool | None,
+    header_in_comment: bool,
+) -> TextTable | None:
+    """:func:`read_table` of a plain file; None when the general path must read it."""
+    offset = len(codecs.BOM_UTF8) if data.startswith(codecs.BOM_UTF8) else 0
+    n = len(data) - offset
+    if n == 0 or b'"' in data or b"'" in data:
+        return None
+    u = np.empty(n + 2 * _PAD, np.uint8)
+    u[:_PAD] = _BLANK
+    u[-_PAD:] = _BLANK
+    body = u[_PAD:-_PAD]
+    body[:] = np.frombuffer(data, np.uint8, offset=offset)
+    if body.max() > 126:
+        return None
+    control = np.flatnonzero(body < 32)
+    kind = body[control]
+    is_lf = kind == 10
+    other = control[~is_lf & (kind != 9)]
+    if other.size:  # only CR, and only right before LF
+        if other[-1] + 1 >= n or (body[other] != 13).any() or (body[other + 1] != 10).any():
+            return None
+    lf = control[is_lf] + _PAD
+    del control, kind, is_lf
+    start = np.concatenate(([_PAD], lf + 1))
+    end = np.concatenate((lf, [_PAD + n]))
+    if start[-1] == end[-1]:  # the file ends with a line end
+        start, end = start[:-1], end[:-1]
+    if other.size:
+        end -= u[end - 1] == 13
+    # The first non-blank byte of each line: a data line unless there is none or it is '#'.
+    first = start.copy()
+    indented = np.flatnonzero((end > start) & (u[start] <= _BLANK))
+    if indented.size:
+        pos = first[indented]
+        if not _strip_blanks(u, pos, end[indented], 1):
+            return None
+        first[indented] = pos
+    keep = np.flatnonzero((first < end) & (u[first] != 35))
+    if keep.size == 0:
+        return None
+
+    def stripped(i: int) -> str:
+        return u[start[i] : end[i]].tobytes().decode("ascii").strip()
+
+    sample = [stripped(i) for i in keep[:_SAMPLE_LINES].tolist()]
+    separator = _find_separator(sample, None, max(numeric_positions, default=-1) + 1)
+    sep = None if separator == WHITESPACE else ord(separator)
+    first_line = sample[0]
+    if separator == "\t":
+        first_line = u[start[keep[0]] : end[keep[0]]].tobytes().decode("ascii")
+    bulk = _Bulk(u, start[keep], end[keep], sep)
+    line = keep.astype(np.int64) + 1
+    if header_in_comment:
+        comment = _comment_header(_Lines(stripped), int(keep[0]), None)
+        if comment is not None:
+            return TextTable(path, comment[1], comment[0], None, line, separator, None, bulk)
+    names, header_line, bulk, line = _header_of(
+        path, _split_line(first_line, separator, None), numeric_positions, header, bulk, line
+    )
+    return TextTable(path, names, header_line, None, line, separator, None, bulk)
+
+
+class _Lines:
+    """``stripped[i]`` for :func:`_comment_header`, one line at a time."""
+
+    def __init__(self, text_of: Callable[[int], str]):
+        self._text_of = text_of
+
+    def __getitem__(self, i: int) -> str:
+        return self._text_of(i)
+
+
+def _bulk_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
+    """The numbers in ``u[s:e]`` (1-D bounds) when all are plain decimals, else None.
+
+    ``[+-]digits[.digits]`` with at least one digit, at most 16 characters after
+    the sign and a mantissa (the digits without the dot) of at most 2**53: then
+    ``mantissa / 10**k`` (both exact doubles, one correctly rounded division) is
+    the double nearest to the decimal, as ``float()`` and ``numpy.loadtxt`` give.
+
+    The 16 bytes before each field's end are taken as two little-endian words,
+    ``'0'`` subtracted from every byte; the bytes before the field (and its sign)
+    and the dot become zero digits; the digits are converted eight at a time
+    (SWAR, as simdjson's ``parse_eight_digits_unrolled``); then the zero digit
+    at the dot is taken out again. A column whose dot is at one place in every
+    field (``%.4f``) skips the search for the dot.
+    """
+    lead = u[s]
+    negative = lead == 45
+    chars = (e - s) - (negative | (lead == 43))
+    if chars.min() < 1 or chars.max() > 16:
+        return None
+    words = np.ndarray((u.size - 15,), dtype="V16", buffer=u, strides=(1,))[e - 16]
+    words = words.view(_U64).reshape(-1, 2)
+    b = words.view(np.uint8)
+    b -= 48  # digits 0..9, the dot 0xfe, anything else something else
+    words &= _KEEP.take(chars).view(_U64).reshape(-1, 2)  # nothing before the field
+    first = np.flatnonzero(b[0] == 0xFE)
+    if first.size == 1 and (b[:, first[0]] == 0xFE).all():  # one place for every dot
+        col = int(first[0])
+        b[:, col] = 0
+        if (b > 9).any() or chars.min() < 2:
+            return None
+        k = 15 - col
+        value = _eight_digits(words)
+        value -= (value // np.uint64(10 ** (k + 1))) * np.uint64(9 * 10**k)
+        scale: np.ndarray | float = float(10**k)
+    else:
+        dot = (b == 0xFE).view(_U64).reshape(-1, 2)  # 0x01 in the bytes of a dot
+        words ^= dot * np.uint64(0xFE)
+        if (b > 9).any():
+            return None
+        packed = (dot * _GATHER_BITS) >> np.uint64(56)  # bit i: a dot in byte i of the word
+        code = _DOT_CODE.take(packed[:, 0] | (packed[:, 1] << np.uint64(8)))
+        if code.max() > 16 or ((chars == 1) & (code < 16)).any():
+            return None  # two dots, or a dot alone
+        value = _eight_digits(words)
+        value -= (value // _DOT_DIVISOR.take(code)) * _DOT_NINES.take(code)
+        scale = _DOT_SCALE.take(code)
+    if value.max() > 2**53:
+        return None
+    out = value.astype(np.float64)
+    out /= scale
+    np.negative(out, out=out, where=negative)
+    return out
+
+
+def _eight_digits(words: np.ndarray) -> np.ndarray:
+    """The 16-digit numbers in (T, 2) words of digit bytes 0..9 (first byte most significant)."""
+    v = words * np.uint64(10)
+    v += words >> np.uint64(8)  # byte 2i: the two-digit number of bytes 2i, 2i + 1
+    w = v >> np.uint64(16)
+    w &= _BYTE_MASK
+    w *= _MUL2
+    v &= _BYTE_MASK
+    v *= _MUL1
+    v += w
+    v >>= np.uint64(32)
+    v &= np.uint64(0xFFFFFFFF)
+    value = v[:, 0] * np.uint64(10**8)
+    value += v[:, 1]
+    return value
+
+
+def _bulk_floats(table: TextTable, indices: Sequence[int]) -> np.ndarray | None:
+    """(N, K) floats of the columns ``indices`` of a bulk table, or None."""
+    bulk = table._bulk
+    if bulk is None:
+        return None
+    bounds = bulk.fields(indices, max(indices) + 1)
+    if bounds is None:
+        return None
+    starts, ends = bounds
+    out = np.empty((len(table), len(indices)))
+    for i in range(0, len(table), _CHUNK):
+        for j in range(len(indices)):
+            s = np.ascontiguousarray(starts[j][i : i + _CHUNK])
+            part = _bulk_numbers(bulk.u, s, np.ascontiguousarray(ends[j][i : i + _CHUNK]))
+            if part is None:
+                return None
+            out[i : i + _CHUNK, j] = part
+    return out
+
+
+def _bulk_strings(table: TextTable, index: int, allow_empty: bool) -> np.ndarray | None:
+    """A text column of a bulk table (blanks stripped), or None."""
+    bulk = table._bulk
+    if bulk is None:
+        return None
+    bounds = bulk.fields([index], index + 1)
+    if bounds is None:
+        return None
+    s, e = bounds[0][0], bounds[1][0]
+    length = e - s
+    width = int(length.max())
+    if not allow_empty and length.min() == 0:
+        return None
+    u = bulk.u
+    if s.max() + width > u.size:
+        u = np.concatenate([u, np.zeros(width, np.uint8)])
+    if width == 0:
+        return np.full(len(s), "", dtype="<U1")
+    rows = as_strided(u, shape=(u.size - width + 1, width), strides=(1, 1))[s]
+    if length.min() < width:
+        rows[np.arange(width) >= length[:, None]] = 0
+    return rows.astype(np.uint32).view(f"<U{width}").reshape(-1)  # ASCII: code point = byte
+
+
 def read_table(
     path: str | os.PathLike,
     *,
@@ -323,6 +732,9 @@ def read_table(
             data = f.read()
     except OSError as err:
         raise InputError(path, f"cannot read the file: {err.strerror or err}") from None
+    table = _read_bulk(path, data, numeric_positions, header, header_in_comment) if BULK else None
+    if table is not None:
+        return table
     text = _decode(path, data)
     del data
     if "\r" in text:  # universal newlines: a lone \r ends a line too (also in a \n file)
@@ -353,19 +765,33 @@ def read_table(
         comment = _comment_header(stripped, keep[0], quote)
         if comment is not None:
             return TextTable(path, comment[1], comment[0], lines, line, separator, quote)
+    names, header_line, lines, line = _header_of(
+        path, first, numeric_positions, header, lines, line
+    )
+    return TextTable(path, names, header_line, lines, line, separator, quote)
+
+
+def _header_of(
+    path: str,
+    first: list[str],
+    numeric_positions: Sequence[int],
+    header: bool | None,
+    rows: list[str] | _Bulk,
+    line: np.ndarray,
+) -> tuple[list[str] | None, int | None, list[str] | _Bulk, np.ndarray]:
+    """(names, header line, data rows, their line numbers): the first row taken as header or not."""
     if header is None:
         present = [p for p in numeric_positions if 0 <= p < len(first)]
         header = bool(present) and all(_parse_number(first[p]) is None for p in present)
-    names = None
-    header_line = None
-    if header:
-        names = [_unquote(s) for s in first]
-        header_line = int(line[0])
-        lines = lines[1:]
-        line = line[1:]
-        if not lines:
-            raise InputError(path, "no data rows")
-    return TextTable(path, names, header_line, lines, line, separator, quote)
+    if not header:
+        return None, None, rows, line
+    names = [_unquote(s) for s in first]
+    header_line = int(line[0])
+    rows = rows.without_first() if isinstance(rows, _Bulk) else rows[1:]
+    line = line[1:]
+    if not len(line):
+        raise InputError(path, "no data rows")
+    return names, header_line, rows, line
 
 
 def _raise_first_short_row(table: TextTable, needed: int) -> None:
@@ -422,6 +848,11 @@ def _loadtxt(table: TextTable, dtype, usecols: list[int], ndmin: int) -> np.ndar
 
 def try_float_columns(table: TextTable, indices: Sequence[int]) -> np.ndarray | None:
     """The fast path alone: (N, K) floats (NaN and infinity allowed), or None on any failure."""
+    if not indices:
+        return None
+    values = _bulk_floats(table, indices)
+    if values is not None:
+        return values
     used = sorted(set(indices))
     values = _loadtxt(table, float, used, ndmin=2)
     if values is None or values.shape != (len(table), len(used)):
@@ -526,6 +957,9 @@ def str_column(
         On the first row with too few fields, or the first empty field.
     """
     needed = max(needed or 0, index + 1)
+    bulk = _bulk_strings(table, index, allow_empty)
+    if bulk is not None:
+        return bulk
     out = _quoted_str_column(table, index) if table.quote is not None else None
     try:
         if out is not None:

@@ -1,0 +1,416 @@
+"""The bulk (numpy) path of the text readers against the general path (issue 7).
+
+``text_table.BULK = False`` reads every file the general way (str lines,
+``numpy.loadtxt``, per-line splits). Every reader must give the same records,
+bit for bit, or the same one-line error, on either path; and the bulk path must
+really be taken on the plain files it is meant for.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
+
+from dgcalib_gui.errors import InputError
+from dgcalib_gui.io import text_table as tt
+from dgcalib_gui.io.at_readers import read_at
+from dgcalib_gui.io.navigation_readers import read_navigation
+from dgcalib_gui.io.text_columns import check_unique_ids
+from dgcalib_gui.io.trajectory import read_events, read_trajectory_text
+
+SETTINGS = settings(
+    max_examples=300,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+    derandomize=True,
+    database=None,
+)
+_WORK = Path(tempfile.mkdtemp(prefix="dgcalib-bulk-"))
+
+
+def write(name: str, data: bytes | str) -> Path:
+    path = _WORK / name
+    path.write_bytes(data if isinstance(data, bytes) else data.encode("utf-8"))
+    return path
+
+
+def outcome(read: Callable[[], object]) -> tuple:
+    """What a reader gives: every attribute (arrays as dtype, shape, bytes), or the error."""
+    try:
+        result = read()
+    except InputError as err:
+        return ("error", str(err))
+    out = []
+    for key, value in sorted(vars(result).items()):
+        if isinstance(value, np.ndarray):
+            out.append((key, value.dtype.str, value.shape, value.tobytes()))
+        else:
+            out.append((key, repr(value)))
+    return ("ok", out)
+
+
+def both(read: Callable[[], object]) -> tuple[tuple, tuple]:
+    """(bulk outcome, general outcome)."""
+    assert tt.BULK
+    fast = outcome(read)
+    tt.BULK = False
+    try:
+        slow = outcome(read)
+    finally:
+        tt.BULK = True
+    return fast, slow
+
+
+def table_outcome(path: Path, **kw) -> tuple:
+    try:
+        t = tt.read_table(path, **kw)
+    except InputError as err:
+        return ("error", str(err))
+    return (
+        "ok",
+        t.header,
+        t.header_line,
+        t.line.dtype.str,
+        t.line.tolist(),
+        t.separator,
+        t.quote,
+        [t.fields_of(r) for r in range(len(t))],
+        [t.line_text(r) for r in range(len(t))],
+        t.lines,
+        t.rows(),
+    )
+
+
+def same_table(path: Path, **kw) -> tt.TextTable | None:
+    fast = table_outcome(path, **kw)
+    tt.BULK = False
+    try:
+        slow = table_outcome(path, **kw)
+    finally:
+        tt.BULK = True
+    assert fast == slow
+    return None
+
+
+def readers(path: Path) -> list[Callable[[], object]]:
+    return [
+        lambda: read_at(path),
+        lambda: read_at(path, format="pix4d"),
+        lambda: read_at(path, format="metashape-opk"),
+        lambda: read_at(path, columns={"image_id": 0, "x": 1, "y": 2, "z": 3, "omega": 4,
+                                       "phi": 5, "kappa": 6}),
+        lambda: read_navigation(path),
+        lambda: read_navigation(path, strip_column=1),
+        lambda: read_navigation(path, columns={"image_id": 0, "easting": 2, "northing": 3,
+                                               "height": 4, "roll": 5, "pitch": 6,
+                                               "heading": 7, "strip": 8}),
+        lambda: read_trajectory_text(path),
+        lambda: read_events(path),
+        lambda: read_events(path, strip_column=2),
+    ]
+
+
+def assert_same_everywhere(path: Path) -> None:
+    same_table(path, numeric_positions=range(1, 7))
+    same_table(path, numeric_positions=[1], header=False)
+    same_table(path, header=True)
+    same_table(path, numeric_positions=range(1, 7), header_in_comment=True)
+    for read in readers(path):
+        fast, slow = both(read)
+        assert fast == slow
+
+
+# ------------------------------------------------------------------ examples
+
+NAV_ROWS = [
+    "0001001 300000.0000 588438.3161 6553816.9937 868.8313 0.645113 0.307114 91.989150",
+    "0001002 300006.5714 588897.0699 6553820.1602 866.9284 -0.586549 0.663135 91.978917",
+    "0001003 300013.1429 589357.5016 6553816.7271 866.4038 1.024525 -0.958901 192.019399",
+]
+
+TRICKY = {
+    "plain": "\n".join(NAV_ROWS) + "\n",
+    "comment header": "# image_id time X Y Z roll pitch heading\n" + "\n".join(NAV_ROWS) + "\n",
+    "header": "id t x y z r p h\n" + "\n".join(NAV_ROWS),
+    "crlf": "\r\n".join(["# c", *NAV_ROWS]) + "\r\n",
+    "crlf no final": "\r\n".join(NAV_ROWS),
+    "lone cr": "\r".join(NAV_ROWS) + "\r",
+    "mixed cr": NAV_ROWS[0] + "\r\n" + NAV_ROWS[1] + "\r" + NAV_ROWS[2] + "\n",
+    "bom": "\ufeff" + "\n".join(NAV_ROWS),
+    "leading blanks": "\n".join("   \t " + r for r in NAV_ROWS),
+    "trailing blanks": "\n".join(r + " \t  " for r in NAV_ROWS),
+    "blank lines": "\n\n  \n" + "\n \t\n".join(NAV_ROWS) + "\n\n\n",
+    "indented comments": "  # one\n" + NAV_ROWS[0] + "\n\t# two\n" + "\n".join(NAV_ROWS[1:]),
+    "tabs": "\n".join(r.replace(" ", "\t") for r in NAV_ROWS),
+    "tabs and spaces": "\n".join(r.replace(" ", " \t ") for r in NAV_ROWS),
+    "tab trailing empty": "\n".join(r.replace(" ", "\t") + "\t" for r in NAV_ROWS),
+    "tabs crlf": "\r\n".join(r.replace(" ", "\t") for r in NAV_ROWS) + "\r\n",
+    "tab trailing empty crlf": "\r\n".join(r.replace(" ", "\t") + "\t" for r in NAV_ROWS),
+    "tab header crlf": "\r\n".join(["id\tt\tx\ty\tz\tr\tp\th"]
+                                    + [r.replace(" ", "\t") for r in NAV_ROWS]),
+    "semicolon crlf": "\r\n".join(r.replace(" ", ";") for r in NAV_ROWS) + "\r\n",
+    "tab blanks in fields": "\n".join(r.replace(" ", " \t  ") for r in NAV_ROWS),
+    "semicolon": "\n".join(r.replace(" ", ";") for r in NAV_ROWS),
+    "semicolon blanks": "\n".join("  " + r.replace(" ", " ; ") + " " for r in NAV_ROWS),
+    "comma": "\n".join(r.replace(" ", ",") for r in NAV_ROWS),
+    "comma blank id": " ,".join(["", ""]) + "\n".join(r.replace(" ", ",") for r in NAV_ROWS),
+    "comma empty field": "\n".join(r.replace(" ", ",", 3).replace(" ", ",,", 1).replace(" ", ",")
+                                   for r in NAV_ROWS),
+    "comma trailing": "\n".join(r.replace(" ", ",") + "," for r in NAV_ROWS),
+    "non-ascii id": "\n".join(NAV_ROWS).replace("0001002", "Zdjęcie_2"),
+    "nbsp": "\n".join(NAV_ROWS).replace(" 300006", "\u00a0300006"),
+    "quoted id": "\n".join(NAV_ROWS).replace("0001002", '"0001 002"'),
+    "single quoted": "\n".join(NAV_ROWS).replace("0001002", "'0001002'"),
+    "quote in comment": "# it's\n" + "\n".join(NAV_ROWS),
+    "hash in data": "\n".join(NAV_ROWS).replace("0001002", "A#2"),
+    "short row": "\n".join(NAV_ROWS[:2] + [NAV_ROWS[2].rsplit(" ", 2)[0]]),
+    "long row": "\n".join(NAV_ROWS[:2] + [NAV_ROWS[2] + " 7 8 9"]),
+    "duplicate": "\n".join(NAV_ROWS + [NAV_ROWS[0]]),
+    "exponent": "\n".join(NAV_ROWS).replace("868.8313", "8.688313e2"),
+    "nan": "\n".join(NAV_ROWS).replace("868.8313", "nan"),
+    "inf": "\n".join(NAV_ROWS).replace("0.645113", "-inf"),
+    "underscore": "\n".join(NAV_ROWS).replace("868.8313", "868_8313"),
+    "two dots": "\n".join(NAV_ROWS).replace("868.8313", "868.83.13"),
+    "dot alone": "\n".join(NAV_ROWS).replace("868.8313", "."),
+    "sign alone": "\n".join(NAV_ROWS).replace("868.8313", "-"),
+    "plus": "\n".join(NAV_ROWS).replace("868.8313", "+868.8313"),
+    "double sign": "\n".join(NAV_ROWS).replace("868.8313", "--868.8313"),
+    "trailing dot": "\n".join(NAV_ROWS).replace("868.8313", "868."),
+    "leading dot": "\n".join(NAV_ROWS).replace("0.645113", ".645113").replace("-0.5", "-.5"),
+    "integers": "\n".join(NAV_ROWS).replace(".", ""),
+    "zero": "\n".join(NAV_ROWS).replace("0.645113", "-0.000000"),
+    "leading zeros": "\n".join(NAV_ROWS).replace("868.8313", "0000868.8313"),
+    "16 chars": "\n".join(NAV_ROWS).replace("868.8313", "868.831312345678"),
+    "17 chars": "\n".join(NAV_ROWS).replace("868.8313", "868.8313123456789"),
+    "2**53": "\n".join(NAV_ROWS).replace("868.8313", "9007199254740992"),
+    "2**53+1": "\n".join(NAV_ROWS).replace("868.8313", "9007199254740993"),
+    "mantissa 2**53+1": "\n".join(NAV_ROWS).replace("868.8313", "900719925.4740993"),
+    "many digits": "\n".join(NAV_ROWS).replace("868.8313", "0." + "1" * 30),
+    "letters": "\n".join(NAV_ROWS).replace("868.8313", "868.8x13"),
+    "slash": "\n".join(NAV_ROWS).replace("868.8313", "/868.8313"),
+    "nul": "\n".join(NAV_ROWS).replace("868.8313", "868.8\x003"),
+    "form feed": "\n".join(NAV_ROWS).replace(" 868.8313", "\x0c868.8313"),
+    "del": "\n".join(NAV_ROWS).replace("0001002", "00\x7f1002"),
+    "vertical tab": "\n".join(NAV_ROWS).replace(" 868", "\x0b868"),
+    "x1c": "\n".join(NAV_ROWS).replace(" 868", "\x1c868"),
+    "moving dot": "\n".join(NAV_ROWS).replace("91.978917", "919.78917"),
+    "id only": "\n".join(r.split()[0] for r in NAV_ROWS),
+    "one row": NAV_ROWS[0],
+    "empty": "",
+    "only comments": "# a\n# b\n",
+    "only header": "id t x y z r p h\n",
+    "comment between": NAV_ROWS[0] + "\n# between\n" + "\n".join(NAV_ROWS[1:]),
+    "blank between": NAV_ROWS[0] + "\n\n   \n" + "\n".join(NAV_ROWS[1:]),
+    "latitude": "\n".join(NAV_ROWS).replace("588438.3161", "59.123456789").replace(
+        "6553816.9937", "10.98765432101"),
+    "long id": "\n".join(NAV_ROWS).replace("0001002", "IMG_" + "x" * 300),
+    "ids of two lengths": "\n".join(NAV_ROWS).replace("0001002", "12"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TRICKY))
+def test_tricky_files_same_on_both_paths(name: str) -> None:
+    assert_same_everywhere(write(f"tricky_{abs(hash(name))}.txt", TRICKY[name]))
+
+
+@pytest.mark.parametrize("name", ["plain", "comment header", "header", "crlf", "bom",
+                                  "leading blanks", "tabs", "semicolon blanks", "comma",
+                                  "blank lines", "comment between", "hash in data",
+                                  "trailing dot", "leading dot", "plus", "zero",
+                                  "integers", "moving dot", "ids of two lengths"])
+def test_bulk_path_is_taken(name: str) -> None:
+    path = write(f"taken_{abs(hash(name))}.txt", TRICKY[name])
+    table = tt.read_table(path, numeric_positions=range(1, 8))
+    assert table._bulk is not None
+    assert tt._bulk_floats(table, list(range(1, 8))) is not None
+    assert tt._bulk_strings(table, 0, False) is not None
+    read_navigation(path)
+    nav = tt.read_table(path, numeric_positions=range(1, 8))
+    tt.float_columns(nav, {f"c{i}": i for i in range(1, 8)})
+    tt.str_column(nav, 0, "image_id")
+    assert nav._lines is None  # no Python lines were made
+
+
+@pytest.mark.parametrize("name", ["quoted id", "non-ascii id", "lone cr", "nul", "form feed",
+                                  "empty", "only comments"])
+def test_bulk_path_steps_aside(name: str) -> None:
+    path = write(f"aside_{abs(hash(name))}.txt", TRICKY[name])
+    data = path.read_bytes()
+    assert tt._read_bulk(str(path), data, range(1, 8), None, False) is None
+
+
+def test_benchmark_like_file_is_read_in_bulk(tmp_path: Path) -> None:
+    rng = np.random.default_rng(7)
+    n = 5000
+    ids = [f"{i:07d}" for i in range(1001, 1001 + n)]
+    cols = [rng.uniform(-1, 1, n) * s for s in (1e6, 1e5, 1e6, 1e3, 5, 5, 360)]
+    rows = [" ".join([ids[i]] + [f"{c[i]:.4f}" if j < 4 else f"{c[i]:.6f}"
+                                 for j, c in enumerate(cols)]) for i in range(n)]
+    path = write("bench_like.txt", "# image_id time X Y Z roll pitch heading\n"
+                 + "\n".join(rows) + "\n")
+    fast, slow = both(lambda: read_navigation(path))
+    assert fast == slow and fast[0] == "ok"
+    table = tt.read_table(path, numeric_positions=range(1, 8))
+    ref = np.array([[float(x) for x in r.split()[1:]] for r in rows])
+    got = tt._bulk_floats(table, list(range(1, 8)))
+    assert got is not None and got.tobytes() == ref.tobytes()
+
+
+# ----------------------------------------------------------------- the numbers
+
+
+def bulk_numbers(texts: list[str]) -> np.ndarray | None:
+    """_bulk_numbers of these fields, one per line of a bulk buffer."""
+    data = "\n".join(texts).encode("ascii")
+    u = np.full(len(data) + 2 * tt._PAD, tt._BLANK, np.uint8)
+    u[tt._PAD : -tt._PAD] = np.frombuffer(data, np.uint8)
+    lengths = np.array([len(t) for t in texts])
+    s = tt._PAD + np.concatenate(([0], np.cumsum(lengths + 1)[:-1]))
+    return tt._bulk_numbers(u, s, s + lengths)
+
+
+def reference(texts: list[str]) -> np.ndarray | None:
+    """float() of each, None when one is not a plain decimal the bulk path takes."""
+    out = []
+    for t in texts:
+        body = t[1:] if t[:1] in "+-" else t
+        if not body or len(body) > 16 or body.count(".") > 1 or body == ".":
+            return None
+        if not all(c.isdigit() and c.isascii() or c == "." for c in body):
+            return None
+        if int(body.replace(".", "")) > 2**53:
+            return None
+        out.append(float(t))
+    return np.array(out)
+
+
+DECIMAL = st.builds(
+    lambda sign, a, b, dot: sign + a + ("." + b if dot else b),
+    st.sampled_from(["", "", "-", "+"]),
+    st.text("0123456789", max_size=10),
+    st.text("0123456789", max_size=10),
+    st.booleans(),
+)
+FIELD = st.one_of(DECIMAL, st.text("0123456789.+-eE_x/ ", min_size=1, max_size=18))
+
+
+@SETTINGS
+@given(st.lists(DECIMAL, min_size=1, max_size=40))
+@example(["0.1", "-0.0", "9007199254740992", "900719925474099.2", ".5", "5.", "+7"])
+@example(["123456789012345.6", "0.0000000000000001", "1234567890123456"])
+@example(["1.5", "2.25", "-3.125"])  # one place for the dot
+def test_bulk_numbers_are_float(texts: list[str]) -> None:
+    expected = reference(texts)
+    got = bulk_numbers(texts)
+    if expected is None:
+        assert got is None
+    else:
+        assert got is not None and got.tobytes() == expected.tobytes()
+
+
+@SETTINGS
+@given(st.lists(FIELD, min_size=1, max_size=20))
+def test_bulk_numbers_refuse_what_they_do_not_take(texts: list[str]) -> None:
+    texts = [t for t in texts if t.strip() == t and " " not in t and t]
+    if not texts:
+        return
+    expected = reference(texts)
+    got = bulk_numbers(texts)
+    if expected is None:
+        assert got is None
+    else:
+        assert got is not None and got.tobytes() == expected.tobytes()
+
+
+def test_bulk_numbers_near_two_to_the_53() -> None:
+    for text in ["9007199254740991", "9007199254740992", "9007199254740993", "9999999999999999",
+                 "0.9007199254740993", "90071992547409.92", "-9007199254740992"]:
+        expected = reference([text])
+        got = bulk_numbers([text])
+        assert (got is None) == (expected is None), text
+        if got is not None:
+            assert got[0] == float(text) and math.copysign(1, got[0]) == math.copysign(1, float(text))
+
+
+# ---------------------------------------------------------- random whole files
+
+BLANKS = st.sampled_from([" ", "  ", "\t", " \t", "   "])
+ID = st.one_of(
+    st.text("abcXYZ_0123456789-.", min_size=1, max_size=12),
+    st.text("abcXYZ_0123456789-.", min_size=1, max_size=12),
+    st.sampled_from(["0001", "01", "1", "IMG_0001.JPG", "Zdjęcie", "a#b", "\"q\"", "'q'",
+                     "x y", "é", "１"]),
+)
+NUMBER = st.one_of(
+    st.floats(-1e7, 1e7, allow_nan=False).map(lambda v: f"{v:.4f}"),
+    st.floats(-400, 400, allow_nan=False).map(lambda v: f"{v:.6f}"),
+    st.floats(-1e7, 1e7, allow_nan=False).map(repr),
+    st.integers(-10**6, 10**6).map(str),
+    st.sampled_from(["nan", "inf", "1e5", "-0", "+.5", "5.", ".", "-", "", "1_0", "0x1",
+                     "1.2.3", "00012.5000", "1234567890.1234567"]),
+)
+
+
+@st.composite
+def text_file(draw) -> bytes:
+    n_rows = draw(st.integers(1, 6))
+    n_cols = draw(st.integers(1, 10))
+    sep = draw(st.sampled_from(["ws", "\t", ";", ","]))
+    end = draw(st.sampled_from(["\n", "\r\n", "\r"]))
+    lines = []
+    if draw(st.booleans()):
+        lines.append("# " + " ".join(["id", "t", "x", "y", "z", "r", "p", "h", "s"][:n_cols]))
+    if draw(st.booleans()):
+        names = ["id", "t", "x", "y", "z", "r", "p", "h", "s"][:n_cols]
+        lines.append((" " if sep == "ws" else sep).join(names))
+    for _ in range(n_rows):
+        fields = [draw(ID)] + [draw(NUMBER) for _ in range(n_cols - 1)]
+        if sep == "ws":
+            row = draw(BLANKS).join(fields)
+        else:
+            pad = draw(st.sampled_from(["", "", " ", "\t"]))
+            row = (pad + sep + pad).join(fields)
+        if draw(st.integers(0, 4)) == 0:
+            row = draw(BLANKS) + row
+        if draw(st.integers(0, 4)) == 0:
+            row = row + draw(BLANKS)
+        lines.append(row)
+        if draw(st.integers(0, 6)) == 0:
+            lines.append(draw(st.sampled_from(["", "  ", "# note", "\t# x"])))
+    text = end.join(lines) + (end if draw(st.booleans()) else "")
+    if draw(st.integers(0, 8)) == 0:
+        text = "\ufeff" + text
+    data = text.encode("utf-8")
+    if draw(st.integers(0, 5)) == 0 and data:  # one byte changed
+        i = draw(st.integers(0, len(data) - 1))
+        data = data[:i] + bytes([draw(st.integers(0, 255))]) + data[i + 1 :]
+    return data
+
+
+@SETTINGS
+@given(text_file())
+def test_random_files_same_on_both_paths(data: bytes) -> None:
+    assert_same_everywhere(write("random.txt", data))
+
+
+# ------------------------------------------------------------ ids and matching
+
+
+def test_unique_ids_by_keys() -> None:
+    ids = np.array(["0001", "0002", "A", "0001 ", "b"])
+    check_unique_ids("f", ids, np.arange(1, 6))  # '0001' and '0001 ' differ
+    with pytest.raises(InputError, match=r"f:6: duplicate image id '0002' \(first on line 2\)"):
+        check_unique_ids("f", np.r_[ids, ["0002"]], np.arange(1, 7))
+    long_ids = np.array(["IMG_%08d.JPG" % i for i in range(20)] + ["IMG_00000003.JPG"])
+    with pytest.raises(InputError, match="duplicate image id 'IMG_00000003.JPG'"):
+        check_unique_ids("f", long_ids, np.arange(1, 22))
+    check_unique_ids("f", np.array(["é", "e", "ę"]), np.arange(1, 4))
+    with pytest.raises(InputError, match="duplicate image id 'ę'"):
+        check_unique_ids("f", np.array(["é", "ę", "ę"]), np.arange(1, 4))
