@@ -35,6 +35,15 @@ _ROOT = QModelIndex()
 _TOP = 0  # internalId of a strip row; an image row of strip s has s + 1
 
 Role = Qt.ItemDataRole
+# the flags and alignment as constants: a Qt flag ``|`` costs microseconds in Python,
+# and the view asks for them on every row when it lays out (1000 strips: 2000 calls)
+_NO_FLAGS = Qt.ItemFlag.NoItemFlags
+_FLAGS = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable
+_FLAGS_CHECK = _FLAGS | Qt.ItemFlag.ItemIsUserCheckable
+_FLAGS_LEAF = _FLAGS | Qt.ItemFlag.ItemNeverHasChildren
+_FLAGS_LEAF_CHECK = _FLAGS_CHECK | Qt.ItemFlag.ItemNeverHasChildren
+_RIGHT = int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+_N_COLUMNS = len(COLUMNS)
 
 
 def _is_checked(value) -> bool:
@@ -179,7 +188,7 @@ class ProjectTreeModel(QAbstractItemModel):
 
     # ---- structure ----------------------------------------------------------
     def index(self, row: int, column: int, parent: QModelIndex = _ROOT) -> QModelIndex:
-        if not self.hasIndex(row, column, parent):
+        if row < 0 or not 0 <= column < _N_COLUMNS or row >= self.rowCount(parent):
             return QModelIndex()
         if not parent.isValid():
             return self.createIndex(row, column, _TOP)
@@ -348,13 +357,11 @@ class ProjectTreeModel(QAbstractItemModel):
     # ---- data ---------------------------------------------------------------
     def flags(self, index: QModelIndex) -> Qt.ItemFlag:
         if not index.isValid():
-            return Qt.ItemFlag.NoItemFlags
-        f = Qt.ItemFlag.ItemIsEnabled | Qt.ItemFlag.ItemIsSelectable
-        if index.column() == 0 and self.project is not None:
-            f |= Qt.ItemFlag.ItemIsUserCheckable
-        if self._kind(index)[0] != "image":
-            return f
-        return f | Qt.ItemFlag.ItemNeverHasChildren
+            return _NO_FLAGS
+        check = index.column() == 0 and self.project is not None
+        if index.internalId() <= self.n_groups:  # a block or a strip
+            return _FLAGS_CHECK if check else _FLAGS
+        return _FLAGS_LEAF_CHECK if check else _FLAGS_LEAF
 
     def setData(self, index: QModelIndex, value, role: int = Role.EditRole) -> bool:
         if not index.isValid() or role != Role.CheckStateRole or index.column() != 0:
@@ -396,7 +403,7 @@ class ProjectTreeModel(QAbstractItemModel):
         if role == Role.CheckStateRole and col == 0 and self.project is not None:
             return self._block_check(b)
         if role == Role.TextAlignmentRole and col >= 1:
-            return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+            return _RIGHT
         if role == Role.ToolTipRole:
             lines = [f"Block {self.block_ids[b]}: {self.block_strips[b].size} strips"]
             if res is not None:
@@ -435,7 +442,7 @@ class ProjectTreeModel(QAbstractItemModel):
         if role == Role.DecorationRole and col == 0:
             return strip_icon(s)
         if role == Role.TextAlignmentRole and col >= 1:
-            return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+            return _RIGHT
         if role == Role.ToolTipRole:
             return self._strip_tooltip(s)
         return None
@@ -484,7 +491,7 @@ class ProjectTreeModel(QAbstractItemModel):
                 return outlier_icon()
             return None
         if role == Role.TextAlignmentRole and col >= 3:
-            return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+            return _RIGHT
         if role == Role.ToolTipRole:
             return self._image_tooltip(i)
         return None
