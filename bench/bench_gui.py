@@ -12,8 +12,9 @@ window is shown at 1400x900 (offscreen platform) and a ``QTimer`` ticking every
    until the result is shown and the plots have been painted once;
 2. a strip is switched off and on again ``--toggles`` times from the tree's
    check box: the *replot* time is from the click (``setData`` on the model) to
-   the end of the next paint of the plots (the strip drawn faded, or again in
-   its colour), the *new result* time to the end of the last paint after the
+   the end of the next paint of the plot view (the strip drawn faded, or again
+   in its colour; a view holds its paint while it draws its layers, so this is
+   the paint that shows the change), the *new result* time to the end of the last paint after the
    rerun's result is shown (debounce of ``RERUN_DELAY_MS`` included; after a
    run longer than ``AUTO_RERUN_MAX_S`` the window does not rerun by itself,
    and the benchmark presses Run as the user would).
@@ -89,16 +90,18 @@ def measure(project: Path, toggles: int = 3) -> dict:
             self.max_gap = max(self.max_gap, now - self.last)
             self.last = now
 
-    # the end of each paint of a plot item: "the plots are drawn"
+    # the end of each paint of a plot view (every item of the visible plot drawn):
+    # "the plots are drawn"
     painted = {"t": 0.0, "n": 0}
-    original_paint = pg.ScatterPlotItem.paint
+    original_paint = pg.GraphicsView.paintEvent
 
     def paint(self, *args, **kwargs):
-        original_paint(self, *args, **kwargs)
+        result = original_paint(self, *args, **kwargs)
         painted["t"] = time.perf_counter()
         painted["n"] += 1
+        return result
 
-    pg.ScatterPlotItem.paint = paint
+    pg.GraphicsView.paintEvent = paint
 
     def spin_until(condition, timeout_s: float = TIMEOUT_S) -> None:
         loop = QEventLoop()
@@ -182,7 +185,7 @@ def measure(project: Path, toggles: int = 3) -> dict:
     n_images = int(window.output.data.obs.image_id.shape[0])
     window.setWindowModified(False)
     window.close()
-    pg.ScatterPlotItem.paint = original_paint
+    pg.GraphicsView.paintEvent = original_paint
     app.processEvents()
     if recovery is not None:
         recovery.recovery_path(project).unlink(missing_ok=True)

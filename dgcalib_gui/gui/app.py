@@ -105,6 +105,9 @@ def _make_screenshot_class():
         @Slot()
         def _write(self) -> None:
             QApplication.processEvents()
+            if any(plot.prerender_pending() for plot in self.window.plots.values()):
+                QTimer.singleShot(20, self._write)  # a plot still draws its layers
+                return
             image = self.window.grab().toImage()
             w, h = SCREENSHOT_SIZE
             if image.width() != w or image.height() != h:

@@ -3,15 +3,27 @@
 pyqtgraph's ``ScatterPlotItem`` looks every point up in its symbol atlas with
 a Python loop when its data is set (about 3 µs a point: 0.3 s for 100,000,
 per panel), and a ``PlotDataItem`` costs a few ms of signals and bounds per
-item however small. These items take whole arrays and do only numpy work in
-``setData``; at paint time they keep the points inside the view (clip to
-view), map them to device pixels and draw one symbol per pixel, colour and
-style (peak-preserving decimation: no drawn point is lost, only exact
-overdraws), with ``QPainter.drawPixmapFragments`` from one pre-rendered
-pixmap per style.
+item however small (and redoes its clipping on every range change). These
+items take whole arrays and do only numpy work in ``setData``; at paint time
+they keep the points inside the view (clip to view), map them to device
+pixels and draw one symbol per pixel, colour and style (peak-preserving
+decimation: no drawn point is lost, only exact overdraws), with
+``QPainter.drawPixmapFragments`` from one pre-rendered pixmap per style
+(shared by all items).
+
+Each item paints through a *layer*: an image of device pixels over its
+ViewBox, drawn again only when its arrays, styles or the view transform
+change, and otherwise copied. :meth:`_ArrayItem.prerender` draws the layer
+before the view paints (the plots do it one panel per event-loop turn, see
+``plots._PrerenderMixin``), so a paint of three panels of 100,000 points
+only copies images. Exports (PNG, SVG) draw straight into their painter.
 
 - :class:`StyledPoints`: points with a style index each (strip colour, or
-  the faded colour of a disabled strip).
+  the faded colour of a disabled strip); with ``thin=False`` every point
+  (the outlier, excluded and selection markers: flagged points are never
+  thinned).
+- :class:`StyledArrows`: arrow heads with a style and a direction each (the
+  plan view's flight directions).
 - :class:`StyledLines`: polylines through points in order, NaN-separated,
   with a style per point (the plan view's flight lines), decimated per pixel.
 - :class:`StyledSegments`: straight segments ``(x0, y0)-(x1, y1)`` with a
@@ -26,8 +38,9 @@ import numpy as np
 import pyqtgraph as pg
 from pyqtgraph.graphicsItems.ScatterPlotItem import renderSymbol
 from pyqtgraph.Qt import internals
-from PySide6.QtCore import QLineF, QRectF, Qt
-from PySide6.QtGui import QColor, QPainter, QPen, QPixmap
+from PySide6.QtCore import QLineF, QPoint, QRectF, QSize, Qt
+from PySide6.QtGui import QColor, QImage, QPainter, QPen, QPixmap, QTransform
+from PySide6.QtWidgets import QGraphicsView
 
 #: More points than this in view are thinned on a 2-pixel grid, not a 1-pixel one.
 DENSE_POINTS = 20_000
@@ -35,6 +48,8 @@ DENSE_POINTS = 20_000
 MANY_SEGMENTS = 600
 
 
+#: Largest layer (device pixels, 4 bytes each) an item keeps; a larger view is drawn straight.
+MAX_LAYER_PIXELS = 16_000_000
 #: Largest (style, cell) grid :func:`thin_to_cells` marks in (int32, 4 bytes a cell).
 MAX_GRID_CELLS = 4_000_000
 
@@ -87,6 +102,10 @@ class _ArrayItem(pg.GraphicsObject):
         self._style = np.zeros(0, np.intp)
         self._xb: tuple[float, float] | None = None
         self._yb: tuple[float, float] | None = None
+        self._version = 0  # counts changes of what is drawn (arrays, styles)
+        self._layer: QImage | None = None
+        self._layer_key: tuple | None = None
+        self._layer_pos = QPoint()
 
     def _set_arrays(self, x, y, style) -> None:
         self._x = np.asarray(x, dtype=float)
@@ -94,6 +113,7 @@ class _ArrayItem(pg.GraphicsObject):
         self._style = (np.zeros(self._x.size, np.intp) if style is None
                        else np.asarray(style, dtype=np.intp))
         self._xb, self._yb = _bounds(self._x), _bounds(self._y)
+        self._version += 1
         self.prepareGeometryChange()
         self.informViewBoundsChanged()
         self.update()
@@ -101,6 +121,7 @@ class _ArrayItem(pg.GraphicsObject):
     def set_styles(self, style: np.ndarray) -> None:
         """New styles for the same points (a strip switched on or off): repaint only."""
         self._style = np.asarray(style, dtype=np.intp)
+        self._version += 1
         self.update()
 
     def getData(self, style: int | None = None) -> tuple[np.ndarray, np.ndarray]:  # noqa: N802
@@ -130,6 +151,77 @@ class _ArrayItem(pg.GraphicsObject):
     def viewTransformChanged(self) -> None:  # noqa: N802
         self.prepareGeometryChange()
 
+    # ---- painting: through a layer of device pixels, kept while nothing changes ----
+    def paint(self, p: QPainter, option, widget=None) -> None:
+        if widget is None:  # an export (PNG, SVG): drawn straight into its painter
+            self._draw(p, 1.0)
+            return
+        dpr = widget.devicePixelRatioF()
+        ready = self._layer_for(p.transform(), dpr, self._view_of(widget))
+        if ready is None:  # no layer (a view too large for one): drawn straight
+            self._draw(p, dpr)
+        elif ready:
+            p.save()
+            p.resetTransform()
+            p.drawImage(self._layer_pos, self._layer)
+            p.restore()
+
+    def prerender(self, view) -> None:
+        """Draw the layer now for ``view`` (a QGraphicsView), so its next paint only copies it.
+
+        The transform is the one the view's paint will use (item to viewport);
+        when it has changed by then, the paint draws the layer again.
+        """
+        self._layer_for(self.deviceTransform(view.viewportTransform()),
+                        view.viewport().devicePixelRatioF(), view)
+
+    @staticmethod
+    def _view_of(widget):
+        parent = widget.parentWidget()
+        return parent if isinstance(parent, QGraphicsView) else None
+
+    def _layer_for(self, t: QTransform, dpr: float, view) -> bool | None:
+        """Bring the layer up to date for transform ``t`` (item to device pixels).
+
+        True: the layer is ready; False: nothing to draw; None: no layer (draw straight).
+
+        The layer covers the ViewBox (which clips its items); it is drawn again only
+        when the arrays, the styles, the transform, the view's size or hints change.
+        Source-over compositing is associative, so drawing the layer over the
+        items below looks the same as drawing the items themselves.
+        """
+        vr = self._view_range()
+        if self._x.size == 0 or vr is None:
+            return False
+        rect = t.mapRect(vr).toAlignedRect().adjusted(-1, -1, 1, 1)
+        if rect.isEmpty():
+            return False
+        if rect.width() * rect.height() * dpr * dpr > MAX_LAYER_PIXELS:
+            return None
+        hints = view.renderHints() if view is not None else QPainter.RenderHint.Antialiasing
+        key = (self._version, rect.x(), rect.y(), rect.width(), rect.height(), dpr,
+               hints.value,
+               tuple(f"{v:.12g}" for v in (t.m11(), t.m12(), t.m21(), t.m22(), t.dx(), t.dy())))
+        if key == self._layer_key:
+            return True
+        size = QSize(int(np.ceil(rect.width() * dpr)), int(np.ceil(rect.height() * dpr)))
+        if self._layer is None or self._layer.size() != size:
+            self._layer = QImage(size, QImage.Format.Format_ARGB32_Premultiplied)
+        self._layer.setDevicePixelRatio(dpr)
+        self._layer.fill(Qt.GlobalColor.transparent)
+        lp = QPainter(self._layer)
+        lp.setRenderHints(hints)
+        lp.setTransform(t * QTransform.fromTranslate(-rect.x(), -rect.y()))
+        self._draw(lp, dpr)
+        lp.end()
+        self._layer_pos = rect.topLeft()
+        self._layer_key = key
+        return True
+
+    def _draw(self, p: QPainter, dpr: float) -> None:
+        """Draw the item with painter ``p`` (item coordinates), ``dpr`` device pixels a pixel."""
+        raise NotImplementedError
+
     @staticmethod
     def _device(p: QPainter, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         t = p.transform()
@@ -154,27 +246,46 @@ class _ArrayItem(pg.GraphicsObject):
                               & (y >= vr.top() - my) & (y <= vr.bottom() + my))
 
 
+_PIXMAPS: dict[tuple, QPixmap] = {}
+
+
+def _symbol_pixmap(symbol, key, size: float, pen: QPen, brush, dpr: float) -> QPixmap:
+    """A symbol rendered once per look and device pixel ratio (shared by every item)."""
+    brush_key = None if brush.style() == Qt.BrushStyle.NoBrush else brush.color().rgba()
+    k = (key, size, pen.color().rgba(), pen.widthF(), brush_key, dpr)
+    pm = _PIXMAPS.get(k)
+    if pm is None:
+        pm = _PIXMAPS[k] = QPixmap.fromImage(renderSymbol(symbol, size, pen, brush, dpr=dpr))
+    return pm
+
+
 class StyledPoints(_ArrayItem):
     """Symbols (circles by default) in a few styles, one pixmap per style.
 
     Parameters
     ----------
-    styles : list of (QColor fill, QColor outline)
+    styles : list of (QColor fill or None, QColor outline)
         Style ``k`` is drawn with ``styles[k]``; points of a higher style are
         drawn over those of a lower one.
     size : float
         Symbol size in pixels.
+    symbol : str
+        A pyqtgraph symbol name (``"o"``, ``"x"``, ...).
+    thin : bool
+        Draw one symbol per device pixel (a 2-pixel cell for many points) and
+        style; False draws every point (the markers of outliers and excluded
+        images: never thinned).
     """
 
-    def __init__(self, styles: list[tuple[QColor, QColor]], size: float = 6.0,
-                 symbol: str = "o", pen_width: float = 0.8) -> None:
+    def __init__(self, styles: list[tuple[QColor | None, QColor]], size: float = 6.0,
+                 symbol: str = "o", pen_width: float = 0.8, thin: bool = True) -> None:
         super().__init__()
         self.symbol_size = size
+        self.symbol = symbol
+        self.thin = thin
         self.pad_px = size
-        self._specs = [(symbol, size, pg.mkPen(line, width=pen_width), pg.mkBrush(fill))
-                       for fill, line in styles]
-        self._pixmaps: list[QPixmap] = []
-        self._dpr = 0.0
+        self.specs = [(symbol, size, pg.mkPen(line, width=pen_width), pg.mkBrush(fill))
+                      for fill, line in styles]
         self._frags = internals.PrimitiveArray(QPainter.PixmapFragment, 10)
 
     def setData(self, x, y, style=None) -> None:  # noqa: N802
@@ -182,35 +293,40 @@ class StyledPoints(_ArrayItem):
         self._set_arrays(x, y, style)
 
     def _pixmaps_for(self, dpr: float) -> list[QPixmap]:
-        if dpr != self._dpr:
-            self._pixmaps = [QPixmap.fromImage(renderSymbol(*spec, dpr=dpr))
-                             for spec in self._specs]
-            self._dpr = dpr
-        return self._pixmaps
+        return [_symbol_pixmap(sym, sym, size, pen, brush, dpr)
+                for sym, size, pen, brush in self.specs]
 
-    def paint(self, p: QPainter, option, widget=None) -> None:
+    def _visible_points(self, p: QPainter, n_styles: int):
+        """Device x, y, style and index of the points in view with a valid style."""
         idx = self._in_view(self.symbol_size)
-        if idx.size == 0:
-            return
-        dpr = widget.devicePixelRatioF() if widget is not None else 1.0
-        pixmaps = self._pixmaps_for(dpr)
         dx, dy = self._device(p, self._x[idx], self._y[idx])
         st = self._style[idx]
-        ok = np.isfinite(dx) & np.isfinite(dy) & (st >= 0) & (st < len(pixmaps))
-        dx, dy, st = dx[ok], dy[ok], st[ok]
-        # one symbol per device pixel and style (a 2-pixel cell when the view holds
-        # many points): the decimation loses no visible point, only overdraws
-        cell = 2.0 if dx.size > DENSE_POINTS else 1.0
+        ok = np.isfinite(dx) & np.isfinite(dy) & (st >= 0) & (st < n_styles)
+        return dx[ok], dy[ok], st[ok], idx[ok]
+
+    def _draw(self, p: QPainter, dpr: float) -> None:
+        pixmaps = self._pixmaps_for(dpr)
+        dx, dy, st, _ = self._visible_points(p, len(pixmaps))
         if dx.size == 0:
             return
-        first = thin_to_cells(np.round(dx / cell).astype(np.int64),
-                              np.round(dy / cell).astype(np.int64), st, len(pixmaps))
-        dx, dy, st = dx[first], dy[first], st[first]
-        bounds = np.flatnonzero(np.r_[True, st[1:] != st[:-1], True])
+        if self.thin:
+            # one symbol per device pixel and style (a 2-pixel cell when the view holds
+            # many points): the decimation loses no visible point, only overdraws
+            cell = 2.0 if dx.size > DENSE_POINTS else 1.0
+            keep = thin_to_cells(np.round(dx / cell).astype(np.int64),
+                                 np.round(dy / cell).astype(np.int64), st, len(pixmaps))
+        else:
+            keep = np.argsort(st, kind="stable")  # grouped by style, in order within one
+        dx, dy, st = dx[keep], dy[keep], st[keep]
+        self._draw_groups(p, dx, dy, st, pixmaps, dpr)
+
+    def _draw_groups(self, p: QPainter, dx, dy, group, pixmaps, dpr: float) -> None:
+        """Fragments of ``pixmaps[g]`` at device ``dx, dy``, sorted by ``group`` g."""
+        bounds = np.flatnonzero(np.r_[True, group[1:] != group[:-1], True])
         p.save()
         p.resetTransform()
-        for a, b in zip(bounds[:-1], bounds[1:]):  # styles in order: higher ones on top
-            pm = pixmaps[int(st[a])]
+        for a, b in zip(bounds[:-1], bounds[1:]):  # groups in order: higher ones on top
+            pm = pixmaps[int(group[a])]
             self._frags.resize(int(b - a))
             f = self._frags.ndarray()
             f[:, 0] = dx[a:b]
@@ -218,6 +334,72 @@ class StyledPoints(_ArrayItem):
             f[:, 2:6] = (0.0, 0.0, pm.width(), pm.height())
             f[:, 6:10] = (1.0 / dpr, 1.0 / dpr, 0.0, 1.0)
             p.drawPixmapFragments(*self._frags.drawargs(), pm)
+        p.restore()
+
+
+class StyledArrows(StyledPoints):
+    """Arrow heads (the plan view's flight directions): a style and a direction each.
+
+    ``symbol_for(angle_key)`` gives the arrow path of a direction (10° steps);
+    each (style, direction) is rendered once into an atlas, like the symbols
+    of a ``ScatterPlotItem``, and every arrow is drawn (no thinning) in the
+    order of the data (where arrows overlap, the later one is on top).
+    """
+
+    def __init__(self, styles: list[tuple[QColor, QColor]], symbol_for, size: float = 16.0,
+                 pen_width: float = 0.8) -> None:
+        super().__init__(styles, size=size, pen_width=pen_width, thin=False)
+        self._symbol_for = symbol_for
+        self._angle_key = np.zeros(0, np.intp)
+        self._atlas: tuple[tuple, QPixmap, int] | None = None
+
+    def setData(self, x, y, style=None, angle_key=None) -> None:  # noqa: N802
+        """``angle_key`` (N,) int: the direction of each arrow, in 10° steps (0..35)."""
+        self._angle_key = (np.zeros(np.size(x), np.intp) if angle_key is None
+                           else np.asarray(angle_key, np.intp))
+        self._set_arrays(x, y, style)
+
+    def angle_keys(self) -> np.ndarray:
+        return self._angle_key
+
+    def _atlas_for(self, keys: np.ndarray, dpr: float) -> tuple[QPixmap, int]:
+        """One pixmap holding the symbol of each (style, direction) key, side by side."""
+        tag = (tuple(int(k) for k in keys), dpr)
+        if self._atlas is not None and self._atlas[0] == tag:
+            return self._atlas[1], self._atlas[2]
+        tiles = []
+        for g in keys:
+            _, size, pen, brush = self.specs[int(g) // 36]
+            a = int(g) % 36
+            tiles.append(_symbol_pixmap(self._symbol_for(a), ("arrow", a), size, pen, brush, dpr))
+        side = max(t.width() for t in tiles)
+        atlas = QPixmap(side * len(tiles), side)
+        atlas.fill(Qt.GlobalColor.transparent)
+        painter = QPainter(atlas)
+        for k, tile in enumerate(tiles):  # in device pixels, as the fragments read them
+            tile = QPixmap(tile)
+            tile.setDevicePixelRatio(1.0)
+            painter.drawPixmap(k * side, 0, tile)
+        painter.end()
+        self._atlas = (tag, atlas, side)
+        return atlas, side
+
+    def _draw(self, p: QPainter, dpr: float) -> None:
+        dx, dy, st, idx = self._visible_points(p, len(self.specs))
+        if dx.size == 0:
+            return
+        keys, tile = np.unique(st * 36 + self._angle_key[idx] % 36, return_inverse=True)
+        atlas, side = self._atlas_for(keys, dpr)
+        p.save()
+        p.resetTransform()
+        self._frags.resize(dx.size)
+        f = self._frags.ndarray()
+        f[:, 0] = dx
+        f[:, 1] = dy
+        f[:, 2] = tile * side
+        f[:, 3:6] = (0.0, side, side)
+        f[:, 6:10] = (1.0 / dpr, 1.0 / dpr, 0.0, 1.0)
+        p.drawPixmapFragments(*self._frags.drawargs(), atlas)
         p.restore()
 
 
@@ -242,7 +424,7 @@ class StyledLines(_ArrayItem):
     def setData(self, x, y, style=None) -> None:  # noqa: N802
         self._set_arrays(x, y, style)
 
-    def paint(self, p: QPainter, option, widget=None) -> None:
+    def _draw(self, p: QPainter, dpr: float) -> None:
         if self._x.size == 0 or self._view_range() is None:
             return
         dx, dy = self._device(p, self._x, self._y)
@@ -296,7 +478,7 @@ class StyledSegments(_ArrayItem):
             return self._seg
         return self._seg[self._style[::3] == style]
 
-    def paint(self, p: QPainter, option, widget=None) -> None:
+    def _draw(self, p: QPainter, dpr: float) -> None:
         seg = self._seg
         if seg.shape[0] == 0:
             return

@@ -5,11 +5,13 @@ and have a fixed, small set of items, whatever the number of strips or
 images: per panel one :class:`~.plot_items.StyledPoints` for all strip points
 (style = strip colour, faded when the strip is off), one
 :class:`~.plot_items.StyledSegments` each for the strip means, their sigmas
-and the drift lines, and ``PlotDataItem`` markers for outliers, excluded
-images and the selection (downsampled, peak mode, and clipped to the view).
-The point items clip to the view and draw one symbol per pixel, so 100,000
-images draw in milliseconds. Switching a strip on or off restyles the points
-(no new arrays). Picking (hover tooltip, click, double-click) is a
+and the drift lines, and :class:`~.plot_items.StyledPoints` markers for
+outliers, excluded images and the selection (every flagged point drawn).
+The point items clip to the view and draw one symbol per pixel into a layer
+of device pixels; after new data or styles a plot draws its layers one panel
+per event-loop turn and then paints once (:class:`_PrerenderMixin`), so no
+turn draws 3 x 100,000 points. Switching a strip on or off restyles the
+points (no new arrays). Picking (hover tooltip, click, double-click) is a
 nearest-point search in pixels over the plot's arrays.
 """
 
@@ -21,8 +23,10 @@ os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
 
 import numpy as np  # noqa: E402
 import pyqtgraph as pg  # noqa: E402
-from PySide6.QtCore import QPointF, Qt, Signal  # noqa: E402
-from PySide6.QtGui import QColor, QCursor  # noqa: E402
+from pyqtgraph.graphicsItems.LegendItem import invisibleEye  # noqa: E402
+from pyqtgraph.graphicsItems.ScatterPlotItem import drawSymbol  # noqa: E402
+from PySide6.QtCore import QPoint, QPointF, Qt, QTimer, Signal, Slot  # noqa: E402
+from PySide6.QtGui import QColor, QCursor, QPainter  # noqa: E402
 from PySide6.QtWidgets import QToolTip, QWidget  # noqa: E402
 
 from .colors import (  # noqa: E402
@@ -34,7 +38,7 @@ from .colors import (  # noqa: E402
     strip_color,
 )
 from .plot_data import PlanData, SeriesData, point_styles, strip_styles  # noqa: E402
-from .plot_items import StyledLines, StyledPoints, StyledSegments  # noqa: E402
+from .plot_items import StyledArrows, StyledLines, StyledPoints, StyledSegments  # noqa: E402
 
 PICK_RADIUS_PX = 8.0
 _FADED_ALPHA = 50
@@ -170,6 +174,58 @@ class _PickMixin:
         painter.end()
 
 
+class _PrerenderMixin:
+    """New arrays or styles: the array items' layers drawn one panel per event-loop turn.
+
+    Painting 100,000 points in each of three panels at once blocked the event
+    loop for 80 to 130 ms. After :meth:`_prerender_soon` (new data, new styles,
+    the view shown) the view holds its painting (``setUpdatesEnabled(False)``:
+    the screen keeps the last frame), each turn prepares the ranges as a paint
+    would (``prepareForPaint``) and draws one panel's layers
+    (:meth:`~.plot_items._ArrayItem.prerender`); after the last the view paints
+    once, copying the layers. A hidden view is left alone until shown. A zoom,
+    pan or resize paints at once (the layers for the new transform drawn in
+    that paint).
+    """
+
+    def _init_prerender(self) -> None:
+        self._prerender_queue: list[int] = []
+        self._prerender_timer = QTimer(self, singleShot=True, interval=0)
+        self._prerender_timer.timeout.connect(self._prerender_next)
+
+    def _layered_items(self) -> list[list]:
+        """Per panel, the items drawn through layers."""
+        raise NotImplementedError
+
+    def _prerender_soon(self) -> None:
+        if not self.isVisible():
+            return
+        if not self._prerender_queue:
+            self.setUpdatesEnabled(False)
+        self._prerender_queue = list(range(len(self._layered_items())))
+        self._prerender_timer.start()
+
+    def showEvent(self, event) -> None:  # noqa: N802 (Qt override)
+        """Shown (a tab switched to it): its layers drawn a panel per turn, then one paint."""
+        super().showEvent(event)
+        self._prerender_soon()
+
+    def prerender_pending(self) -> bool:
+        """Layers still to draw before the view paints again."""
+        return bool(self._prerender_queue)
+
+    @Slot()
+    def _prerender_next(self) -> None:
+        if self._prerender_queue:
+            self.scene().prepareForPaint()  # auto range, view matrices: as the paint does
+            for item in self._layered_items()[self._prerender_queue.pop(0)]:
+                item.prerender(self)
+        if self._prerender_queue:
+            self._prerender_timer.start()
+        else:
+            self.setUpdatesEnabled(True)  # one paint of the whole view
+
+
 def _point_styles(size: float = 6.0) -> list[tuple[QColor, QColor]]:
     """Faded strip colours (styles 0..n-1), then the full ones (n..2n-1)."""
     full = [strip_color(c) for c in range(n_colors())]
@@ -181,25 +237,34 @@ def _strip_pens(width: float, style=Qt.PenStyle.SolidLine) -> list:
     return [pg.mkPen(strip_color(c), width=width, style=style) for c in range(n_colors())]
 
 
-def _marker_items(panel: pg.PlotItem) -> tuple[pg.PlotDataItem, pg.PlotDataItem,
-                                                 pg.PlotDataItem]:
-    outliers = pg.PlotDataItem(pen=None, symbol="x", symbolSize=11,
-                               symbolPen=pg.mkPen(OUTLIER_COLOR, width=2.2),
-                               symbolBrush=QColor(OUTLIER_COLOR), name="outlier")
-    excluded = pg.PlotDataItem(pen=None, symbol="o", symbolSize=8,
-                               symbolPen=pg.mkPen(EXCLUDED_COLOR, width=1.5),
-                               symbolBrush=None, name="excluded")
-    selected = pg.PlotDataItem(pen=None, symbol="o", symbolSize=16,
-                               symbolPen=pg.mkPen(SELECTED_COLOR, width=2.5), symbolBrush=None)
+class _MarkerSample(pg.ItemSample):
+    """The legend's swatch of a marker item: its symbol (clicking hides or shows the item)."""
+
+    def paint(self, p, *args) -> None:
+        if not self.item.isVisible():
+            p.drawPixmap(QPoint(1, 1), invisibleEye.qicon.pixmap(18, 18))
+            return
+        symbol, size, pen, brush = self.item.specs[0]
+        p.setRenderHint(QPainter.RenderHint.Antialiasing)
+        p.translate(10, 10)
+        drawSymbol(p, symbol, size, pen, brush)
+
+
+def _marker_items(panel: pg.PlotItem) -> tuple[StyledPoints, StyledPoints, StyledPoints]:
+    """Outlier crosses, excluded-image circles and the selection ring: every point drawn."""
+    outliers = StyledPoints([(QColor(OUTLIER_COLOR), QColor(OUTLIER_COLOR))], size=11,
+                            symbol="x", pen_width=2.2, thin=False)
+    excluded = StyledPoints([(None, QColor(EXCLUDED_COLOR))], size=8, symbol="o",
+                            pen_width=1.5, thin=False)
+    selected = StyledPoints([(None, QColor(SELECTED_COLOR))], size=16, symbol="o",
+                            pen_width=2.5, thin=False)
     for item in (excluded, outliers, selected):
-        item.setDownsampling(auto=True, method="peak")
-        item.setClipToView(True)
         item.setZValue(10)
         panel.addItem(item)
     return outliers, excluded, selected
 
 
-def _set_if_changed(item: pg.PlotDataItem, x: np.ndarray, y: np.ndarray) -> None:
+def _set_if_changed(item: StyledPoints, x: np.ndarray, y: np.ndarray) -> None:
     """``setData`` unless the item shows these values already (a toggle keeps most)."""
     ox, oy = item.getData()
     if ox is not None and np.array_equal(ox, x, equal_nan=True) and \
@@ -208,7 +273,7 @@ def _set_if_changed(item: pg.PlotDataItem, x: np.ndarray, y: np.ndarray) -> None
     item.setData(x, y)
 
 
-class StripSeriesPlot(_PickMixin, pg.GraphicsLayoutWidget):
+class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
     """Per-image values along the strips, one stacked panel per component.
 
     Used for the paper's Fig. 5 (ex, ey, ez in degrees, with the block
@@ -260,8 +325,8 @@ class StripSeriesPlot(_PickMixin, pg.GraphicsLayoutWidget):
             o, e, s = _marker_items(p)
             if k == 0:
                 legend = p.addLegend(offset=(-8, 4), labelTextSize="8pt", colCount=2)
-                legend.addItem(o, "outlier")
-                legend.addItem(e, "excluded")
+                legend.addItem(_MarkerSample(o), "outlier")
+                legend.addItem(_MarkerSample(e), "excluded")
             self.outlier_items.append(o)
             self.excluded_items.append(e)
             self.selected_items.append(s)
@@ -287,6 +352,11 @@ class StripSeriesPlot(_PickMixin, pg.GraphicsLayoutWidget):
             self.panels.append(p)
         self.set_x_label("image (in flight order)")
         self._init_pick()
+        self._init_prerender()
+
+    def _layered_items(self) -> list[list]:
+        return [[self.sigmas[k], self.means[k], self.points[k], self.lines[k],
+                 self.excluded_items[k], self.outlier_items[k]] for k in range(len(self.panels))]
 
     def _pick_panels(self) -> list[pg.PlotItem]:
         return self.panels
@@ -344,6 +414,7 @@ class StripSeriesPlot(_PickMixin, pg.GraphicsLayoutWidget):
             else:
                 line.setVisible(False)
         self._span_compare()
+        self._prerender_soon()
 
     def set_compare(self, values, name: str = "") -> None:
         """Draw another calibration's block values (one per panel) as dashed lines."""
@@ -391,6 +462,7 @@ class StripSeriesPlot(_PickMixin, pg.GraphicsLayoutWidget):
             self.points[k].set_styles(style)
             self.means[k].set_styles(seg_style)
             self.sigmas[k].set_styles(np.r_[seg_style, seg_style])
+        self._prerender_soon()
 
     def select_image(self, i: int | None) -> None:
         for k, item in enumerate(self.selected_items):
@@ -401,7 +473,7 @@ class StripSeriesPlot(_PickMixin, pg.GraphicsLayoutWidget):
                 item.setData([x[i]], [y[i]])
 
 
-class PlanView(_PickMixin, pg.PlotWidget):
+class PlanView(_PrerenderMixin, _PickMixin, pg.PlotWidget):
     """Projection centres coloured by strip, with arrows for the flight direction."""
 
     imageClicked = Signal(int)
@@ -425,16 +497,19 @@ class PlanView(_PickMixin, pg.PlotWidget):
         for z, item in enumerate((self.lines, self.points)):
             item.setZValue(z + 1)
             self.plot_item.addItem(item)
-        self.arrows = pg.ScatterPlotItem(size=16, pxMode=True)
-        self._brushes = [pg.mkBrush(fill) for fill, _ in _point_styles()]
-        self._arrow_pen = pg.mkPen("#303030", width=0.8)
+        self.arrows = StyledArrows([(fill, QColor("#303030")) for fill, _ in _point_styles()],
+                                   lambda key: _arrow(10.0 * key), size=16, pen_width=0.8)
         self.arrows.setZValue(4)
         self.plot_item.addItem(self.arrows)
         self.outlier_item, self.excluded_item, self.selected_item = _marker_items(self.plot_item)
         self.legend = self.plot_item.addLegend(offset=(-10, 10), labelTextSize="9pt")
-        self.legend.addItem(self.outlier_item, "outlier")
-        self.legend.addItem(self.excluded_item, "excluded")
+        self.legend.addItem(_MarkerSample(self.outlier_item), "outlier")
+        self.legend.addItem(_MarkerSample(self.excluded_item), "excluded")
         self._init_pick()
+        self._init_prerender()
+
+    def _layered_items(self) -> list[list]:
+        return [[self.lines, self.points, self.arrows, self.excluded_item, self.outlier_item]]
 
     def _pick_panels(self) -> list[pg.PlotItem]:
         return [self.plot_item]
@@ -449,7 +524,7 @@ class PlanView(_PickMixin, pg.PlotWidget):
     def clear_data(self) -> None:
         self.points.setData([], [], [])
         self.lines.setData([], [], [])
-        self.arrows.setData([], [])
+        self.arrows.setData([], [], [])
         for item in (self.outlier_item, self.excluded_item, self.selected_item):
             item.setData(*_empty())
         self.data = None
@@ -473,17 +548,13 @@ class PlanView(_PickMixin, pg.PlotWidget):
         self._set_arrows(strip_enabled)
         _set_if_changed(self.outlier_item, x[data.outlier], y[data.outlier])
         _set_if_changed(self.excluded_item, x[data.excluded], y[data.excluded])
-
-    def _arrow_brushes(self, strip_enabled: np.ndarray) -> list:
-        # the same brush objects every time: the symbol atlas renders each style once
-        style = point_styles(self.data.arrow_strip, strip_enabled)
-        return [self._brushes[int(k)] for k in style]
+        self._prerender_soon()
 
     def _set_arrows(self, strip_enabled: np.ndarray) -> None:
         d = self.data
+        key = np.round(np.asarray(d.arrow_angle_deg, float) / 10.0).astype(np.intp) % 36
         self.arrows.setData(d.arrow_xy[:, 0], d.arrow_xy[:, 1],
-                            symbol=[_arrow(a) for a in d.arrow_angle_deg],
-                            brush=self._arrow_brushes(strip_enabled), pen=self._arrow_pen)
+                            point_styles(d.arrow_strip, strip_enabled), key)
 
     def set_strip_enabled(self, strip_enabled: np.ndarray) -> None:
         if self.data is None:
@@ -494,7 +565,8 @@ class PlanView(_PickMixin, pg.PlotWidget):
         oi = np.where(o < 0, 0, o)
         self.lines.set_styles(np.where(o < 0, 0, point_styles(si[oi], strip_enabled)))
         if len(self.data.arrow_strip):
-            self.arrows.setBrush(self._arrow_brushes(strip_enabled))
+            self.arrows.set_styles(point_styles(self.data.arrow_strip, strip_enabled))
+        self._prerender_soon()
 
     def select_image(self, i: int | None) -> None:
         if i is None or not self._pick_xy:
