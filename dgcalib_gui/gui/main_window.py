@@ -42,6 +42,9 @@ from .window_dialogs import WindowDialogs
 from .worker import RunOutput, TaskRunner, run
 
 RERUN_DELAY_MS = 300
+#: Between the steps of showing a result: room for the layouts and paints each step
+#: leaves to Qt, so that they and the next step do not share one event-loop turn.
+APPLY_STEP_GAP_MS = 12
 #: Checkbox changes rerun by themselves when the last run took less than this.
 AUTO_RERUN_MAX_S = 3.0
 
@@ -354,18 +357,23 @@ class MainWindow(WindowDialogs, QMainWindow):
         steps += [lambda: self._apply_plots("angles"), lambda: self._apply_plots("residuals"),
                   lambda: self._apply_plots("plan"), self._apply_done]
         self._apply_steps = [(out, step) for step in steps]
-        self._apply_timer.start()
+        self._apply_timer.start(0)
 
     @Slot()
     def _apply_next_step(self) -> None:
         if not self._apply_steps:
+            return
+        if any(plot.prerender_pending() for plot in self.plots.values()):
+            # a plot draws its layers a panel per turn: the next step after them, so
+            # that no event-loop turn does both
+            self._apply_timer.start(APPLY_STEP_GAP_MS)
             return
         out, step = self._apply_steps.pop(0)
         if out is not self.output:  # a newer output arrived: its own steps follow
             return
         step()
         if self._apply_steps:
-            self._apply_timer.start()
+            self._apply_timer.start(APPLY_STEP_GAP_MS)
 
     def _apply_tree_and_log(self) -> None:
         out = self.output
