@@ -19,7 +19,7 @@ paper's ``A = R_c^m`` itself. ``method="paper-linear"`` is one such solve about
 until the update is below 1e-13 rad. Its fixed point is the chordal rotation
 mean of the per-image misalignments (the eq. (7) normal equations vanish where
 ``sum_i R(e_i)`` times ``E^T`` is symmetric), so the iteration starts there
-(:func:`grouped_chordal_mean`, one SVD per group) and normally stops after one
+(:func:`chordal_of_sums`, one SVD per group) and normally stops after one
 step that confirms it.
 
 Every estimate is computed for many groups at once (the block, or every strip)
@@ -47,16 +47,12 @@ def misalignment_matrices(R_c_m: np.ndarray, R_b_m: np.ndarray, M: np.ndarray) -
     return np.swapaxes(R_b_m, -1, -2) @ times_constant(R_c_m, np.asarray(M, dtype=float).T)
 
 
-def grouped_chordal_mean(R: np.ndarray, group: np.ndarray, n_groups: int) -> np.ndarray:
-    """Per group, the rotation nearest (Frobenius) to the sum of its ``R``, ``(G, 3, 3)``.
-
-    ``U diag(1, 1, det(U V^T)) V^T`` of the SVD of each group's sum (see
-    :func:`~dgcalib_gui.core.rotations.chordal_mean`); the identity for an empty
-    group.
-    """
-    S = np.stack([np.bincount(group, R[:, i, j], n_groups) for i in range(3) for j in range(3)],
-                 -1).reshape(n_groups, 3, 3)
-    S[np.bincount(group, minlength=n_groups) == 0] = np.eye(3)
+def chordal_of_sums(S: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``U diag(1, 1, det(U V^T)) V^T`` of the SVD of each group's sum ``S`` ``(G, 3, 3)``
+    of rotations (see :func:`~dgcalib_gui.core.rotations.chordal_mean`); the
+    identity where ``count`` is 0."""
+    S = np.array(S, dtype=float)
+    S[count == 0] = np.eye(3)
     U, _, Vt = np.linalg.svd(S)
     UV = U @ Vt
     U[..., :, 2] *= np.sign(np.linalg.det(UV))[..., None]
@@ -153,21 +149,23 @@ _CHUNK = 16384  # images per block of eq7_normal_equations (fits the cache)
 _SYMMETRIC = (0, 1, 2, 1, 3, 4, 2, 4, 5)  # (3, 3) entries from the six
 
 
-def _grouped_solve(
-    A: np.ndarray, B: np.ndarray, group: np.ndarray, n_groups: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (8) per group: ``x_g = (sum A^T A)^-1 sum A^T b``; NaN where empty."""
-    ntn, ntb = eq7_normal_equations(A, B)
-    N6 = [np.bincount(group, ntn[:, j], n_groups) for j in range(6)]
-    N = np.stack([N6[j] for j in _SYMMETRIC], -1)
-    b = np.stack([np.bincount(group, ntb[:, j], n_groups) for j in range(3)], -1)
-    N = N.reshape(n_groups, 3, 3)
-    count = np.bincount(group, minlength=n_groups)
+#: Images per block of :func:`estimate`: its temporaries stay a few MB however
+#: large the block of images (and in the cache).
+_ROWS = 65536
+
+
+def _solve_groups(N6: np.ndarray, b: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """Eq. (8) per group from summed normal equations: ``x_g = N_g^-1 b_g``; NaN where empty.
+
+    ``N6``: ``(G, 6)`` distinct entries of ``sum A^T A``; ``b``: ``(G, 3)``.
+    """
+    n_groups = count.shape[0]
+    N = N6[:, _SYMMETRIC].reshape(n_groups, 3, 3)
     ok = count > 0
     x = np.full((n_groups, 3), np.nan)
     if ok.any():
         x[ok] = np.linalg.solve(N[ok], b[ok][..., None])[..., 0]
-    return x, count
+    return x
 
 
 @dataclass
@@ -203,6 +201,7 @@ def estimate(
     method: str = "iterated",
     per_image_rad: np.ndarray | None = None,
     R_i: np.ndarray | None = None,
+    rows: np.ndarray | None = None,
     max_iterations: int = 30,
     tol_rad: float = 1e-13,
 ) -> BoresightEstimate:
@@ -211,7 +210,7 @@ def estimate(
     Parameters
     ----------
     R_c_m : (N, 3, 3) ndarray
-        Camera attitudes from AT in frame ``m`` (only the images to use).
+        Camera attitudes from AT in frame ``m``.
     R_b_m : (N, 3, 3) ndarray
         Navigation body attitudes in the same frame.
     M : (3, 3) array_like
@@ -223,28 +222,47 @@ def estimate(
     per_image_rad : (N, 3) ndarray, optional
         Per-image ``(ex, ey, ez)`` for the sigma; computed when not given.
     R_i : (N, 3, 3) ndarray, optional
-        :func:`misalignment_matrices` of these images, when already computed.
+        :func:`misalignment_matrices` of the images, when already computed.
+    rows : (K,) ndarray of int, optional
+        The images to use (default: all N). They are read block by block
+        (:data:`_ROWS` images at a time), so no ``(K, 3, 3)`` copies are made:
+        the memory of an estimate does not grow with the block of images.
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; use one of {', '.join(METHODS)}")
-    M = np.asarray(M, dtype=float)
+    Mt = np.ascontiguousarray(np.asarray(M, dtype=float).T)
     group = np.asarray(group, dtype=np.intp)
-    reduced = times_constant(R_c_m, M.T)  # camera attitude with the mounting taken out
-    count = np.bincount(group, minlength=n_groups)
+    rows = np.arange(group.shape[0]) if rows is None else np.asarray(rows, dtype=np.intp)
+    blocks = [rows[s:s + _ROWS] for s in range(0, rows.size, _ROWS)]
+    count = np.bincount(group[rows], minlength=n_groups)
+
+    def reduced(r: np.ndarray) -> np.ndarray:  # camera attitude with the mounting taken out
+        return R_c_m[r] @ Mt
+
+    def misalignment(r: np.ndarray) -> np.ndarray:  # misalignment_matrices
+        return R_i[r] if R_i is not None else np.swapaxes(R_b_m[r], -1, -2) @ reduced(r)
+
     if method == "iterated":
         # Start at the fixed point, the chordal mean of the per-image
         # misalignments; the eq. (7) step below then only confirms it (one step
         # below the tolerance, unless the start was off).
-        if R_i is None:
-            R_i = np.swapaxes(R_b_m, -1, -2) @ reduced  # misalignment_matrices
-        E = grouped_chordal_mean(R_i, group, n_groups)
+        S = np.zeros((n_groups, 9))
+        for r in blocks:
+            S += _grouped_sums(misalignment(r).reshape(-1, 9), group[r], n_groups)
+        E = chordal_of_sums(S.reshape(n_groups, 3, 3), count)
     else:
         E = np.broadcast_to(np.eye(3), (n_groups, 3, 3)).copy()
     iterations = 0
     for iterations in range(1, (1 if method == "paper-linear" else max_iterations) + 1):
         # (E^T M_PAPER: a signed permutation, exact) per group, then one product
-        A = reduced @ (np.swapaxes(E, -1, -2) @ M_PAPER)[group]
-        x, count = _grouped_solve(A, R_b_m, group, n_groups)
+        G = np.swapaxes(E, -1, -2) @ M_PAPER
+        N6 = np.zeros((n_groups, 6))
+        b = np.zeros((n_groups, 3))
+        for r in blocks:
+            ntn, ntb = eq7_normal_equations(reduced(r) @ G[group[r]], R_b_m[r])
+            N6 += _grouped_sums(ntn, group[r], n_groups)
+            b += _grouped_sums(ntb, group[r], n_groups)
+        x = _solve_groups(N6, b, count)
         x = np.where(np.isfinite(x), x, 0.0)
         if method == "paper-linear":
             # The paper's one-shot solution: x are the small angles themselves.
@@ -257,11 +275,18 @@ def estimate(
     E[empty] = np.nan
     angles = matrix_to_xyz(E)
     if per_image_rad is None:
-        if R_i is None:
-            R_i = np.swapaxes(R_b_m, -1, -2) @ reduced
-        per_image_rad = matrix_to_xyz(R_i)
-    sigma = grouped_sigma(per_image_rad, group, n_groups)
+        per_image_rad = np.concatenate([matrix_to_xyz(misalignment(r)) for r in blocks]) \
+            if blocks else np.zeros((0, 3))
+    else:
+        per_image_rad = per_image_rad[rows]
+    sigma = grouped_sigma(per_image_rad, group[rows], n_groups)
     return BoresightEstimate(E, angles, sigma, count, iterations)
+
+
+def _grouped_sums(values: np.ndarray, group: np.ndarray, n_groups: int) -> np.ndarray:
+    """``(G, m)`` sums of the ``(n, m)`` values per group."""
+    return np.stack([np.bincount(group, values[:, j], n_groups)
+                     for j in range(values.shape[1])], -1)
 
 
 def grouped_mean_std(

@@ -288,15 +288,15 @@ def calibrate(
 
     def estimate_of(rows: np.ndarray, of_group: np.ndarray, n_groups: int):
         return lambda: boresight.estimate(
-            geometry.R_c_m[rows], geometry.R_b_m[rows], M, of_group, n_groups,
-            settings.method, per_image_rad=angles[rows], R_i=R_i[rows])
+            geometry.R_c_m, geometry.R_b_m, M, of_group, n_groups, settings.method,
+            per_image_rad=angles, R_i=R_i, rows=rows)
 
     # the block, every strip and (for several blocks) every block: independent
     # estimates, computed side by side on the cores (core/parallel.py)
-    tasks = [estimate_of(sel, np.zeros(sel.size, np.intp), 1),
-             estimate_of(sel_s, group[sel_s], max(n_strips, 1))]
+    tasks = [estimate_of(sel, np.zeros(n, np.intp), 1),
+             estimate_of(sel_s, group, max(n_strips, 1))]
     if len(block_ids) > 1:
-        tasks.append(estimate_of(sel, block_index[sel], len(block_ids)))
+        tasks.append(estimate_of(sel, block_index, len(block_ids)))
     block, per_strip, *by_block = parallel.run(*tasks)
     pc_mean, pc_std, _ = boresight.grouped_mean_std(geometry.pc_residual_m[sel_s],
                                                     group[sel_s], max(n_strips, 1))
