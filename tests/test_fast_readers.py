@@ -12,6 +12,7 @@ import math
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -21,8 +22,11 @@ from hypothesis import strategies as st
 from dgcalib_gui.errors import InputError
 from dgcalib_gui.io import text_table as tt
 from dgcalib_gui.io.at_readers import read_at
+from dgcalib_gui.io import checks
+from dgcalib_gui.io.checks import _column_medians
+from dgcalib_gui.io.loader import match
 from dgcalib_gui.io.navigation_readers import read_navigation
-from dgcalib_gui.io.text_columns import check_unique_ids
+from dgcalib_gui.io.text_columns import check_unique_ids, id_keys
 from dgcalib_gui.io.trajectory import read_events, read_trajectory_text
 
 SETTINGS = settings(
@@ -414,3 +418,56 @@ def test_unique_ids_by_keys() -> None:
     check_unique_ids("f", np.array(["é", "e", "ę"]), np.arange(1, 4))
     with pytest.raises(InputError, match="duplicate image id 'ę'"):
         check_unique_ids("f", np.array(["é", "ę", "ę"]), np.arange(1, 4))
+
+
+@SETTINGS
+@given(st.lists(st.text(st.sampled_from(list("ab\x01 Z09é\xffę#")), min_size=1, max_size=10),
+                min_size=1, max_size=40))
+def test_id_keys_order_and_compare_as_the_ids(texts: list[str]) -> None:
+    ids = np.array(texts)
+    keys = id_keys(ids)
+    if ids.dtype.itemsize // 4 > 8 or max(map(ord, "".join(texts))) > 255:
+        assert keys is None
+        return
+    assert keys is not None and keys.dtype == np.uint64
+    assert (np.argsort(ids, kind="stable") == np.argsort(keys, kind="stable")).all()
+    assert ((ids[:, None] == ids[None, :]) == (keys[:, None] == keys[None, :])).all()
+
+
+@SETTINGS
+@given(st.sets(st.text("abc012", min_size=1, max_size=9), min_size=1, max_size=30),
+       st.sets(st.text("abc012", min_size=1, max_size=9), min_size=1, max_size=30),
+       st.randoms(use_true_random=False))
+def test_match_by_keys_as_by_strings(a: set[str], b: set[str], rnd) -> None:
+    a, b = sorted(a), sorted(b)
+    rnd.shuffle(a)
+    rnd.shuffle(b)
+    at = SimpleNamespace(image_id=np.array(a))
+    nav = SimpleNamespace(image_id=np.array(b))
+    got = match(at, nav)
+    _, ia, inav = np.intersect1d(at.image_id, nav.image_id, assume_unique=True,
+                                 return_indices=True)
+    order = np.argsort(ia, kind="stable")
+    assert got[0].tolist() == ia[order].tolist() and got[1].tolist() == inav[order].tolist()
+    assert got[2] == [x for x in a if x not in b] and got[3] == [x for x in b if x not in a]
+
+
+@SETTINGS
+@given(st.integers(1, 60), st.integers(0, 2**32 - 1))
+def test_column_medians_are_numpys(n: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    values = rng.normal(size=(n, 2)) * 10.0 ** rng.integers(-3, 3)
+    values[rng.random(values.shape) < 0.3] = 1.25
+    assert _column_medians(values).tobytes() == np.median(values, axis=0).tobytes()
+
+
+@SETTINGS
+@given(st.lists(st.one_of(st.floats(-1e4, 1e4), st.sampled_from(
+    [0.0, -0.0, 180.0, -180.0, 360.0, 200.0, -200.0, 400.0, math.pi, -math.pi, 2 * math.pi,
+     1e-300, 5e-324, np.nextafter(180.0, 0), np.nextafter(-180.0, 0), np.nextafter(180.0, 360)])),
+    min_size=1, max_size=30), st.sampled_from(["deg", "gon", "rad"]))
+def test_wrapped_is_the_mod_formula(values: list[float], unit: str) -> None:
+    v = np.array(values)
+    full = checks._FULL_TURN[unit]
+    expected = -(np.mod(-v + full / 2.0, full) - full / 2.0)
+    assert checks._wrapped(v, unit).tobytes() == expected.tobytes()

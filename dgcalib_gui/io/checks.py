@@ -55,17 +55,49 @@ def _lines_text(lines: np.ndarray) -> str:
 
 
 def _wrapped(values: np.ndarray, unit: str) -> np.ndarray:
-    """Angles wrapped into (-half turn, half turn]."""
+    """Angles wrapped into (-half turn, half turn]: ``-(mod(-v + half, full) - half)``.
+
+    ``np.mod(a, full)`` is ``a`` itself, exactly, for ``0 <= a < full`` (``fmod``
+    is exact and numpy adjusts only a result of the other sign), so it is only
+    called for the other values: the result is the same, bit for bit, and
+    most angles need no ``np.mod`` (the slowest step here).
+    """
     full = _FULL_TURN[unit]
-    return -(np.mod(-values + full / 2.0, full) - full / 2.0)
+    shifted = -values + full / 2.0
+    outside = ~((shifted >= 0.0) & (shifted < full))
+    if outside.any():
+        shifted[outside] = np.mod(shifted[outside], full)
+    shifted -= full / 2.0
+    return np.negative(shifted, out=shifted)
 
 
 def _in_unit(rad: np.ndarray, unit: str) -> np.ndarray:
     return rad * (_FULL_TURN[unit] / _TWO_PI)
 
 
+def _column_medians(values: np.ndarray) -> np.ndarray:
+    """``np.median(values, axis=0)`` of an (N, K) array, N > 0, the way numpy computes it.
+
+    The middle order statistics from one ``np.partition`` and their mean, as
+    numpy's median does; without its NaN check, which imports ``numpy.ma``
+    (about 20 ms) on first use. Arrays with NaN go to ``np.median``.
+    """
+    if not np.isfinite(values).all():
+        return np.median(values, axis=0)
+    n = values.shape[0]
+    half = n // 2
+    kth = [half - 1, half] if n % 2 == 0 else [half]
+    part = np.partition(values, kth, axis=0)
+    return np.mean(part[kth[0] : half + 1], axis=0)
+
+
 def tilt_warnings(
-    path: str, values_deg: np.ndarray, line: np.ndarray | None, names: tuple[str, ...], what: str
+    path: str,
+    values_deg: np.ndarray,
+    line: np.ndarray | None,
+    names: tuple[str, ...],
+    what: str,
+    wrapped: np.ndarray | None = None,
 ) -> list[str]:
     """Images whose tilt angles exceed :data:`MAX_TILT_DEG` (one warning per angle).
 
@@ -80,9 +112,12 @@ def tilt_warnings(
         The name of each of the K columns.
     what : str
         What the rows are, for the message (``'image(s)'``).
+    wrapped : (N, K) ndarray, optional
+        ``_wrapped(values_deg, "deg")`` when the caller has it already.
     """
     out = []
-    wrapped = _wrapped(values_deg, "deg")
+    if wrapped is None:
+        wrapped = _wrapped(values_deg, "deg")
     for j, name in enumerate(names):
         bad = np.flatnonzero(np.abs(wrapped[:, j]) > MAX_TILT_DEG)
         if not bad.size:
@@ -142,7 +177,7 @@ def angle_unit_warnings(
     direction : int
         The column of the heading or kappa (the one that spans the directions).
     """
-    finite = values[np.isfinite(values).all(axis=1)]
+    finite = values if np.isfinite(values).all() else values[np.isfinite(values).all(axis=1)]
     if finite.shape[0] < 3:
         return []
     listed = ", ".join(names)
@@ -188,10 +223,16 @@ def at_warnings(at: ATRecords, unit: str, key: str = "at.angle_unit") -> list[st
     out += angle_unit_warnings(
         at.path, _in_unit(at.opk_rad, unit), at.line, unit, ("omega", "phi", "kappa"), key
     )
-    tilt = np.abs(_wrapped(opk_deg[:, :2], "deg"))
-    if tilt.shape[0] and (np.median(tilt, axis=0) < NADIR_MEDIAN_DEG).all():
+    wrapped = _wrapped(opk_deg[:, :2], "deg")
+    tilt = np.abs(wrapped)
+    if tilt.shape[0] and (_column_medians(tilt) < NADIR_MEDIAN_DEG).all():
         out += tilt_warnings(
-            at.path, opk_deg[:, :2], at.line, ("omega", "phi"), "image(s) of a nadir block"
+            at.path,
+            opk_deg[:, :2],
+            at.line,
+            ("omega", "phi"),
+            "image(s) of a nadir block",
+            wrapped,
         )
     out += height_warnings(at.path, at.xyz_m[:, 2], at.line, "AT height Z")
     return out

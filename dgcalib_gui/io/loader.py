@@ -18,6 +18,7 @@ from .at_readers import ATRecords, read_at
 from .checks import input_warnings
 from .navigation_readers import NavigationRecords, read_navigation
 from .project import TRAJECTORY_FORMATS, Block, Project
+from .text_columns import id_keys
 from .trajectory import TrajectoryFacts, load_trajectory_navigation
 
 
@@ -117,8 +118,10 @@ def read_project_navigation(project: Project, block: Block | None = None) -> Nav
 
 def match(at: ATRecords, nav: NavigationRecords) -> tuple[np.ndarray, np.ndarray, list, list]:
     """Indices into ``at`` and ``nav`` of the common ids (in AT file order), and the rest."""
-    _, ia, inav = np.intersect1d(at.image_id, nav.image_id, assume_unique=True,
-                                 return_indices=True)
+    ka, kn = id_keys(at.image_id), id_keys(nav.image_id)
+    if ka is None or kn is None:  # (the keys, when both have them, are faster to sort)
+        ka, kn = at.image_id, nav.image_id
+    _, ia, inav = np.intersect1d(ka, kn, assume_unique=True, return_indices=True)
     order = np.argsort(ia, kind="stable")
     ia, inav = ia[order], inav[order]
     at_only_mask = np.ones(at.image_id.shape[0], bool)

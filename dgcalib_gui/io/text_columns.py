@@ -92,6 +92,25 @@ def resolve_column(table: TextTable, role: str, spec: int | str, check_range: bo
     )
 
 
+def id_keys(ids: np.ndarray) -> np.ndarray | None:
+    """uint64 keys that compare and sort as the ids do, or None.
+
+    For a 1-D str array of at most 8 characters per id, every character below
+    U+0100: the characters as big-endian bytes, NUL-padded (numpy pads str
+    values with NUL too, so the order and the equality are those of the ids).
+    Sorting the keys is several times faster than sorting the strings.
+    """
+    width = ids.dtype.itemsize // 4
+    if ids.ndim != 1 or ids.dtype != np.dtype(f"<U{max(width, 1)}") or not 0 < width <= 8:
+        return None
+    points = np.ascontiguousarray(ids).view(np.uint32).reshape(len(ids), width)
+    if points.size and points.max() > 255:
+        return None
+    packed = np.zeros((len(ids), 8), np.uint8)
+    packed[:, :width] = points
+    return packed.view(">u8").reshape(-1).astype(np.uint64)
+
+
 def check_unique_ids(path: str, ids: np.ndarray, line: np.ndarray, what: str = "image id") -> None:
     """Refuse repeated ids.
 
@@ -111,7 +130,8 @@ def check_unique_ids(path: str, ids: np.ndarray, line: np.ndarray, what: str = "
     """
     if len(ids) < 2:
         return
-    ordered = np.sort(ids)
+    keys = id_keys(ids)
+    ordered = np.sort(ids if keys is None else keys)
     if not (ordered[1:] == ordered[:-1]).any():
         return
     order = np.argsort(ids, kind="stable")  # keeps file order within each id
