@@ -223,6 +223,7 @@ def flag_outliers(
     t = threshold
     truncation = np.sqrt(1.0 - 2.0 * t * nd.pdf(t) / (2.0 * nd.cdf(t) - 1.0))
     iterations = 0
+    last = None
     order = sorted_order(values, group, n_groups)  # once: each pass takes a subset
     for iterations in range(1, max_iterations + 1):
         keep = candidate & ~flagged
@@ -239,15 +240,18 @@ def flag_outliers(
             scale = np.sqrt(np.mean(resid[pool] ** 2, axis=0)) / truncation
         scale = np.maximum(scale, scale_floor)
         with np.errstate(invalid="ignore"):
-            normalised = np.where(judged[:, None], resid / scale, np.nan)
             # any |value| above the threshold (NaN is not): the worst one, without nanmax
-            new = (np.abs(normalised) > threshold).any(axis=1)
-        new &= candidate
+            above = (np.abs(resid) > threshold * scale).any(axis=1) & judged
+        last = resid, judged, above
+        new = above & candidate
         if iterations > 1 and np.array_equal(new, flagged):
             break
         flagged = new
+    display = np.zeros(n, dtype=bool)
+    if last is not None:  # the last complete pass: its residuals over its scale
+        resid, judged, display = last
+        with np.errstate(invalid="ignore"):
+            normalised = np.where(judged[:, None], resid / scale, np.nan)
     # Non-candidates (excluded by the user) keep a flag for display only.
-    with np.errstate(invalid="ignore"):
-        display = (np.abs(normalised) > threshold).any(axis=1)
     flagged = np.where(candidate, flagged, display)
     return OutlierResult(flagged, normalised, scale, threshold, iterations)
