@@ -364,7 +364,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         if not self._apply_steps:
             return
         if any(plot.prerender_pending() for plot in self.plots.values()):
-            # a plot draws its layers a panel per turn: the next step after them, so
+            # a plot draws its layers a few per turn: the next step after them, so
             # that no event-loop turn does both
             self._apply_timer.start(APPLY_STEP_GAP_MS)
             return

@@ -8,7 +8,7 @@ images: per panel one :class:`~.plot_items.StyledPoints` for all strip points
 and the drift lines, and :class:`~.plot_items.StyledPoints` markers for
 outliers, excluded images and the selection (every flagged point drawn).
 The point items clip to the view and draw one symbol per pixel into a layer
-of device pixels; after new data or styles a plot draws its layers one panel
+of device pixels; after new data or styles a plot draws its layers a few
 per event-loop turn and then paints once (:class:`_PrerenderMixin`), so no
 turn draws 3 x 100,000 points. Switching a strip on or off restyles the
 points (no new arrays). Picking (hover tooltip, click, double-click) is a
@@ -18,6 +18,7 @@ nearest-point search in pixels over the plot's arrays.
 from __future__ import annotations
 
 import os
+import time
 
 os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
 
@@ -41,6 +42,8 @@ from .plot_data import PlanData, SeriesData, point_styles, strip_styles  # noqa:
 from .plot_items import StyledArrows, StyledLines, StyledPoints, StyledSegments  # noqa: E402
 
 PICK_RADIUS_PX = 8.0
+#: A turn of drawing layers goes on to the next item while it has taken less than this.
+PRERENDER_TURN_S = 0.006
 _FADED_ALPHA = 50
 #: The other calibration's block lines (Calibration > Compare).
 COMPARE_COLOR = "#7B2CBF"
@@ -175,21 +178,23 @@ class _PickMixin:
 
 
 class _PrerenderMixin:
-    """New arrays or styles: the array items' layers drawn one panel per event-loop turn.
+    """New arrays or styles: the array items' layers drawn a few per event-loop turn.
 
     Painting 100,000 points in each of three panels at once blocked the event
     loop for 80 to 130 ms. After :meth:`_prerender_soon` (new data, new styles,
     the view shown) the view holds its painting (``setUpdatesEnabled(False)``:
     the screen keeps the last frame), each turn prepares the ranges as a paint
-    would (``prepareForPaint``) and draws one panel's layers
-    (:meth:`~.plot_items._ArrayItem.prerender`); after the last the view paints
-    once, copying the layers. A hidden view is left alone until shown. A zoom,
+    would (``prepareForPaint``) and draws layers
+    (:meth:`~.plot_items._ArrayItem.prerender`) while the turn has taken less
+    than ``PRERENDER_TURN_S`` (the 100,000 points of a panel are one item,
+    about 10 ms); after the last the view paints once, copying the layers.
+    A hidden view is left alone until shown. A zoom,
     pan or resize paints at once (the layers for the new transform drawn in
     that paint).
     """
 
     def _init_prerender(self) -> None:
-        self._prerender_queue: list[int] = []
+        self._prerender_queue: list = []
         self._prerender_timer = QTimer(self, singleShot=True, interval=0)
         self._prerender_timer.timeout.connect(self._prerender_next)
 
@@ -202,11 +207,11 @@ class _PrerenderMixin:
             return
         if not self._prerender_queue:
             self.setUpdatesEnabled(False)
-        self._prerender_queue = list(range(len(self._layered_items())))
+        self._prerender_queue = [item for panel in self._layered_items() for item in panel]
         self._prerender_timer.start()
 
     def showEvent(self, event) -> None:  # noqa: N802 (Qt override)
-        """Shown (a tab switched to it): its layers drawn a panel per turn, then one paint."""
+        """Shown (a tab switched to it): its layers drawn in turns, then one paint."""
         super().showEvent(event)
         self._prerender_soon()
 
@@ -217,9 +222,13 @@ class _PrerenderMixin:
     @Slot()
     def _prerender_next(self) -> None:
         if self._prerender_queue:
+            t0 = time.perf_counter()
             self.scene().prepareForPaint()  # auto range, view matrices: as the paint does
-            for item in self._layered_items()[self._prerender_queue.pop(0)]:
-                item.prerender(self)
+            # items in turn until the turn has taken PRERENDER_TURN_S (one at least)
+            while self._prerender_queue:
+                self._prerender_queue.pop(0).prerender(self)
+                if time.perf_counter() - t0 > PRERENDER_TURN_S:
+                    break
         if self._prerender_queue:
             self._prerender_timer.start()
         else:

@@ -54,6 +54,27 @@ def _fmt(x: float, digits: int = 6) -> str:
     return f"{x:.{digits}f}" if math.isfinite(x) else "–"
 
 
+class _Members:
+    """The images of each strip, in flight order: ``members[s]`` is a view of one array.
+
+    (``np.split`` into one array per strip took 5 ms for 1000 strips.)
+    """
+
+    def __init__(self, order: np.ndarray, counts: np.ndarray) -> None:
+        self.order = order
+        self.counts = counts
+        self.starts = np.r_[0, np.cumsum(counts)]
+
+    def __len__(self) -> int:
+        return self.counts.size
+
+    def __getitem__(self, s: int) -> np.ndarray:
+        return self.order[self.starts[s]:self.starts[s + 1]]
+
+    def __iter__(self):
+        return (self[s] for s in range(len(self)))
+
+
 class ProjectTreeModel(QAbstractItemModel):
     """Strips with checkboxes; images (lazily) with their include/exclude checkbox.
 
@@ -73,7 +94,7 @@ class ProjectTreeModel(QAbstractItemModel):
         self.time_s = np.zeros(0)
         self.strip_ids: list[str] = []
         self.strip_index = np.zeros(0, np.intp)
-        self.members: list[np.ndarray] = []
+        self.members = _Members(np.zeros(0, np.intp), np.zeros(0, np.intp))
         self.row_in_strip = np.zeros(0, np.intp)
         self.heading_deg = np.zeros(0)
         self._fetched: list[int] = []
@@ -102,11 +123,11 @@ class ProjectTreeModel(QAbstractItemModel):
         t = np.where(np.isfinite(self.time_s), self.time_s, np.arange(self.time_s.size))
         order = np.lexsort((np.arange(t.size), t, self.strip_index))
         order = order[self.strip_index[order] >= 0]
-        counts = np.bincount(self.strip_index[order], minlength=n_strips)
-        self.members = np.split(order, np.cumsum(counts)[:-1]) if n_strips else []
+        counts = np.bincount(self.strip_index[order], minlength=n_strips)[:n_strips]
+        self.members = _Members(order, counts)
         self.row_in_strip = np.full(self.image_id.size, -1, np.intp)
-        for m in self.members:
-            self.row_in_strip[m] = np.arange(m.size)
+        self.row_in_strip[order] = np.arange(order.size) - np.repeat(self.members.starts[:-1],
+                                                                     counts)
         ok = self.strip_index >= 0
         self.heading_deg = (mean_heading_deg(np.asarray(heading_rad)[ok], self.strip_index[ok],
                                              max(n_strips, 1)) if n_strips else np.zeros(0))
@@ -122,7 +143,11 @@ class ProjectTreeModel(QAbstractItemModel):
         if block is None or n_strips == 0:
             return
         block = np.asarray(block).astype(str)
-        first = [str(block[m[0]]) if m.size else "" for m in self.members]
+        m = self.members  # the block of each strip's first image ("" for an empty strip)
+        first = [""] * n_strips
+        if m.order.size:
+            first_image = m.order[np.minimum(m.starts[:-1], m.order.size - 1)]
+            first = np.where(m.counts > 0, block[first_image], "").tolist()
         ids = list(dict.fromkeys(b for b in first if b))
         if len(ids) < 2:
             return
@@ -188,10 +213,14 @@ class ProjectTreeModel(QAbstractItemModel):
 
     # ---- structure ----------------------------------------------------------
     def index(self, row: int, column: int, parent: QModelIndex = _ROOT) -> QModelIndex:
-        if row < 0 or not 0 <= column < _N_COLUMNS or row >= self.rowCount(parent):
+        if row < 0 or not 0 <= column < _N_COLUMNS:
             return QModelIndex()
-        if not parent.isValid():
+        if not parent.isValid():  # the view asks this for every top row when it lays out
+            if row >= (self.n_groups or len(self.strip_ids)):
+                return QModelIndex()
             return self.createIndex(row, column, _TOP)
+        if row >= self.rowCount(parent):
+            return QModelIndex()
         kind, n = self._kind(parent)
         if kind == "block":
             return self.createIndex(row, column, 1 + n)

@@ -7,6 +7,7 @@ determinable: <reason>" where the flight cannot separate a parameter.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 
@@ -313,6 +314,7 @@ def fit_columns(table: QTableView, samples: list[str]) -> None:
                                     + 18) + 12)
 
 
+@functools.lru_cache(maxsize=1 << 16)  # strip ids come back with every rerun
 def natural_key(text: str) -> str:
     """Sort key that puts "1:5000/10" after "1:5000/9" (numbers zero-padded)."""
     return re.sub(r"\d+", lambda m: m.group().zfill(12), text)
