@@ -219,8 +219,15 @@ TRICKY = {
 }
 
 
+@pytest.fixture(params=[None, 1, 2])
+def block_rows(request, monkeypatch) -> None:
+    """The bulk path with its default block of rows, and with blocks of 1 and 2 rows."""
+    if request.param is not None:
+        monkeypatch.setattr(tt, "_CHUNK", request.param)
+
+
 @pytest.mark.parametrize("name", sorted(TRICKY))
-def test_tricky_files_same_on_both_paths(name: str) -> None:
+def test_tricky_files_same_on_both_paths(name: str, block_rows: None) -> None:
     assert_same_everywhere(write(f"tricky_{abs(hash(name))}.txt", TRICKY[name]))
 
 
@@ -402,6 +409,17 @@ def text_file(draw) -> bytes:
 @given(text_file())
 def test_random_files_same_on_both_paths(data: bytes) -> None:
     assert_same_everywhere(write("random.txt", data))
+
+
+@settings(SETTINGS, max_examples=100)
+@given(text_file(), st.integers(1, 3))
+def test_random_files_same_in_small_blocks(data: bytes, rows: int) -> None:
+    default = tt._CHUNK
+    tt._CHUNK = rows
+    try:
+        assert_same_everywhere(write("random_blocks.txt", data))
+    finally:
+        tt._CHUNK = default
 
 
 # ------------------------------------------------------------ ids and matching

@@ -342,7 +342,7 @@ BULK = True
 
 _PAD = 16  # blank bytes before and after a file's bytes in _Bulk.u
 _MAX_STEPS = 256  # leading or trailing blanks stepped over per line or field
-_CHUNK = 1 << 14  # rows converted per step (the temporaries stay in the cache)
+_CHUNK = 1 << 14  # rows split and converted per step (the temporaries stay in the cache)
 _BLANK = 32  # bytes <= this in a bulk buffer: space, tab, CR, LF
 _U64 = np.dtype("<u8")
 _BYTE_MASK = np.uint64(0x000000FF000000FF)
@@ -387,13 +387,14 @@ class _Bulk:
     stripped). ``sep`` is the separator byte, None for runs of blanks.
     """
 
-    def __init__(self, u: np.ndarray, start: np.ndarray, end: np.ndarray, sep: int | None):
+    def __init__(
+        self, u: np.ndarray, start: np.ndarray, end: np.ndarray, first: np.ndarray, sep: int | None
+    ):
         self.u = u
         self.start = start
         self.end = end
+        self.first = first  # the first non-blank byte of each row
         self.sep = sep
-        self._edges = np.empty(0, np.int64)
-        self._layout: np.ndarray | tuple[np.ndarray, np.ndarray] | None = None
 
     def text(self, row: int) -> str:
         return self.u[self.start[row] : self.end[row]].tobytes().decode("ascii")
@@ -405,80 +406,70 @@ class _Bulk:
             return list(map(str.strip, out)) if strip else out
 
     def without_first(self) -> _Bulk:
-        return _Bulk(self.u, self.start[1:], self.end[1:], self.sep)
-
-    def _split(self) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
-        """The field boundaries of the rows, found once.
-
-        Runs of blanks: the boundaries are the token edges (start, end, start,
-        ...). A separator: its positions. When every row holds the same number M
-        of boundaries and nothing lies between the rows (checked: the first of each
-        row's M is in the row, so is the last, and the rows hold exactly N * M),
-        the (N, M) array of them; else each row's first index into
-        ``_edges`` and its number of boundaries.
-        """
-        if self._layout is None:
-            u = self.u
-            if self.sep is None:
-                blank = u <= _BLANK
-                edges = np.flatnonzero(blank[1:] != blank[:-1])
-                del blank
-                edges += 1
-                side = "right"  # the end of a token can be the end of its row
-            else:
-                edges = np.flatnonzero(u == self.sep)
-                side = "left"
-            self._edges = edges
-            n = len(self.start)
-            lo = int(np.searchsorted(edges, self.start[0]))
-            hi = int(np.searchsorted(edges, self.end[-1], side))
-            m = int(np.searchsorted(edges, self.end[0], side)) - lo  # in the first row
-            if m > 0 and hi - lo == n * m:
-                grid = edges[lo:hi].reshape(n, m)
-                if (grid[:, 0] >= self.start).all() and (grid[:, -1] <= self.end).all():
-                    self._layout = grid
-                    return grid
-            first = np.searchsorted(edges, self.start)
-            self._layout = (first, np.searchsorted(edges, self.end, side) - first)
-        return self._layout
+        return _Bulk(self.u, self.start[1:], self.end[1:], self.first[1:], self.sep)
 
     def fields(
-        self, indices: Sequence[int], needed: int
-    ) -> tuple[Sequence[np.ndarray], Sequence[np.ndarray]] | None:
-        """(start, end) byte positions, K arrays of N, of the fields ``indices`` of every row.
+        self, indices: Sequence[int], needed: int, r0: int, r1: int
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(start, end) byte positions, (K, r1 - r0), of the fields ``indices`` of rows r0..r1.
+
+        The boundaries are found in the rows' bytes only (a block of rows at a
+        time keeps the arrays in the cache): with runs of blanks the token edges
+        (start, end, start, ...; the bytes just before and after the rows are
+        blank, so they pair up), with a separator its positions. When every row
+        holds the same number M of them and nothing lies between the rows
+        (checked: the first of each row's M is in the row, so is the last, and
+        there are N * M in all), they are an (N, M) grid; else each row's are
+        found by search.
 
         None when a row has fewer than ``needed`` fields, or (with a separator) a
         field has more blanks around it than are stepped over.
         """
-        layout = self._split()
-        edges = self._edges
-        cols = np.asarray(indices, dtype=np.int64)[:, None]
-        if isinstance(layout, np.ndarray):
-            grid = layout.T
-            count = np.int64(grid.shape[0])
+        start, end = self.start[r0:r1], self.end[r0:r1]
+        b0 = int(start[0]) - 1
+        seg = self.u[b0 : int(end[-1]) + 1]
+        if self.sep is None:
+            blank = seg <= _BLANK
+            edges = np.flatnonzero(blank[1:] != blank[:-1])
+            edges += b0 + 1
+            side = "right"  # a token can end at the end of its row
+        else:
+            edges = np.flatnonzero(seg == self.sep)
+            edges += b0
+            side = "left"
+        n = r1 - r0
+        cols = np.asarray(indices, dtype=np.int64)
+        m = int(np.searchsorted(edges, end[0], side))  # in the first row
+        grid = None
+        if m > 0 and edges.size == n * m:
+            grid = edges.reshape(n, m)
+            if not ((grid[:, 0] >= start).all() and (grid[:, -1] <= end).all()):
+                grid = None
+        if grid is not None:
+            count = np.int64(m)
+            by_row = grid.T
 
-            def boundary(k: np.ndarray) -> np.ndarray:
-                return grid[np.clip(k[:, 0], 0, count - 1)]
+            def boundary(k: np.ndarray) -> np.ndarray:  # k: (K,), the same for every row
+                return by_row[np.clip(k, 0, m - 1)]
 
         else:
-            first, count = layout
+            first = np.searchsorted(edges, start)
+            count = np.searchsorted(edges, end, side) - first
 
             def boundary(k: np.ndarray) -> np.ndarray:
-                return edges[np.clip(first + k, 0, max(edges.size - 1, 0))]
+                return edges[np.clip(first + k[:, None], 0, max(edges.size - 1, 0))]
 
         n_fields = count // 2 if self.sep is None else count + 1
         if np.min(n_fields) < needed:
             return None
         if self.sep is None:
-            if isinstance(layout, np.ndarray):  # views, no copies
-                return [layout[:, 2 * j] for j in indices], [layout[:, 2 * j + 1] for j in indices]
             return boundary(2 * cols), boundary(2 * cols + 1)
         if edges.size:
-            stop = np.where(cols == n_fields - 1, self.end, boundary(cols))
-            begin = np.where(cols == 0, self.start, boundary(cols - 1) + 1)
+            stop = np.where(cols[:, None] == n_fields - 1, end, boundary(cols))
+            begin = np.where(cols[:, None] == 0, start, boundary(cols - 1) + 1)
         else:  # one field per row
-            stop = np.broadcast_to(self.end, (len(cols), len(self.end))).copy()
-            begin = np.broadcast_to(self.start, stop.shape).copy()
+            stop = np.broadcast_to(end, (len(cols), n)).copy()
+            begin = np.broadcast_to(start, stop.shape).copy()
         if not (_strip_blanks(self.u, begin, stop, 1) and _strip_blanks(self.u, stop, begin, -1)):
             return None
         return begin, stop
@@ -554,7 +545,7 @@ def _read_bulk(
     first_line = sample[0]
     if separator == "\t":
         first_line = u[start[keep[0]] : end[keep[0]]].tobytes().decode("ascii")
-    bulk = _Bulk(u, start[keep], end[keep], sep)
+    bulk = _Bulk(u, start[keep], end[keep], first[keep], sep)
     line = keep.astype(np.int64) + 1
     if header_in_comment:
         comment = _comment_header(_Lines(stripped), int(keep[0]), None)
@@ -653,18 +644,18 @@ def _bulk_floats(table: TextTable, indices: Sequence[int]) -> np.ndarray | None:
     bulk = table._bulk
     if bulk is None:
         return None
-    bounds = bulk.fields(indices, max(indices) + 1)
-    if bounds is None:
-        return None
-    starts, ends = bounds
-    out = np.empty((len(table), len(indices)))
-    for i in range(0, len(table), _CHUNK):
-        for j in range(len(indices)):
-            s = np.ascontiguousarray(starts[j][i : i + _CHUNK])
-            part = _bulk_numbers(bulk.u, s, np.ascontiguousarray(ends[j][i : i + _CHUNK]))
+    n = len(table)
+    out = np.empty((n, len(indices)))
+    for r0 in range(0, n, _CHUNK):
+        r1 = min(n, r0 + _CHUNK)
+        bounds = bulk.fields(indices, max(indices) + 1, r0, r1)
+        if bounds is None:
+            return None
+        for j, (s, e) in enumerate(zip(*bounds)):
+            part = _bulk_numbers(bulk.u, s, e)
             if part is None:
                 return None
-            out[i : i + _CHUNK, j] = part
+            out[r0:r1, j] = part
     return out
 
 
@@ -673,15 +664,27 @@ def _bulk_strings(table: TextTable, index: int, allow_empty: bool) -> np.ndarray
     bulk = table._bulk
     if bulk is None:
         return None
-    bounds = bulk.fields([index], index + 1)
-    if bounds is None:
-        return None
-    s, e = bounds[0][0], bounds[1][0]
+    u = bulk.u
+    n = len(table)
+    s = e = None
+    if index == 0 and bulk.sep is None:  # the first token: from the row's first non-blank byte
+        s = bulk.first
+        window = as_strided(u, shape=(u.size - 15, 16), strides=(1, 1))[s] <= _BLANK
+        length = window.argmax(axis=1)
+        e = s + length if window[np.arange(n), length].all() else None  # else a long id
+    if e is None:
+        parts = []
+        for r0 in range(0, n, _CHUNK):
+            bounds = bulk.fields([index], index + 1, r0, min(n, r0 + _CHUNK))
+            if bounds is None:
+                return None
+            parts.append(bounds)
+        s = np.concatenate([b[0][0] for b in parts])
+        e = np.concatenate([b[1][0] for b in parts])
     length = e - s
     width = int(length.max())
     if not allow_empty and length.min() == 0:
         return None
-    u = bulk.u
     if s.max() + width > u.size:
         u = np.concatenate([u, np.zeros(width, np.uint8)])
     if width == 0:
