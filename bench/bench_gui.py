@@ -14,10 +14,10 @@ window is shown at 1400x900 (offscreen platform) and a ``QTimer`` ticking every
    check box: the *replot* time is from the click (``setData`` on the model) to
    the end of the next paint of the plot view (the strip drawn faded, or again
    in its colour; a view holds its paint while it draws its layers, so this is
-   the paint that shows the change), the *new result* time to the end of the last paint after the
-   rerun's result is shown (debounce of ``RERUN_DELAY_MS`` included; after a
-   run longer than ``AUTO_RERUN_MAX_S`` the window does not rerun by itself,
-   and the benchmark presses Run as the user would).
+   the paint that shows the change), the *new result* time to the end of the
+   last paint after the rerun's result is shown (debounce of ``RERUN_DELAY_MS``
+   included; after a run longer than ``AUTO_RERUN_MAX_S`` the window does not
+   rerun by itself, and the benchmark presses Run as the user would).
 
 The longest gap between two ticks is the longest the event loop was blocked
 (reported in ms, the tick interval included). Prints one Markdown table row

@@ -191,7 +191,10 @@ class _ArrayItem(pg.GraphicsObject):
         items below looks the same as drawing the items themselves.
         """
         vr = self._view_range()
-        if self._x.size == 0 or vr is None:
+        if self._x.size == 0:
+            self._layer = self._layer_key = None  # no data: no image kept
+            return False
+        if vr is None:
             return False
         rect = t.mapRect(vr).toAlignedRect().adjusted(-1, -1, 1, 1)
         if rect.isEmpty():
