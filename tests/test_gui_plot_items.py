@@ -117,3 +117,14 @@ def test_markers_draw_every_flagged_point(qtbot):
     x = np.zeros(5000)  # all on one pixel: a thinned item would keep one
     marker.setData(x, x)
     assert marker.getData()[0].size == 5000 and not marker.thin
+
+
+def test_an_svg_export_draws_the_markers_as_vector_symbols(qtbot, tmp_path):
+    plot, _ = _series_plot(qtbot)
+    qtbot.waitUntil(lambda: not plot.prerender_pending())
+    n_markers = sum(item.getData()[0].size for item in plot.outlier_items)
+    path = tmp_path / "angles.svg"
+    plot.export(path)
+    text = path.read_text()
+    assert n_markers > 30
+    assert text.count("<path") >= n_markers  # one symbol each, not one image

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from pyqtgraph.graphicsItems.ScatterPlotItem import renderSymbol
+from pyqtgraph.graphicsItems.ScatterPlotItem import drawSymbol, renderSymbol
 from pyqtgraph.Qt import internals
 from PySide6.QtCore import QLineF, QPoint, QRectF, QSize, Qt
 from PySide6.QtGui import QColor, QImage, QPainter, QPen, QPixmap, QTransform
@@ -154,7 +154,7 @@ class _ArrayItem(pg.GraphicsObject):
     # ---- painting: through a layer of device pixels, kept while nothing changes ----
     def paint(self, p: QPainter, option, widget=None) -> None:
         if widget is None:  # an export (PNG, SVG): drawn straight into its painter
-            self._draw(p, 1.0)
+            self._export(p)
             return
         dpr = widget.devicePixelRatioF()
         ready = self._layer_for(p.transform(), dpr, self._view_of(widget))
@@ -224,6 +224,10 @@ class _ArrayItem(pg.GraphicsObject):
     def _draw(self, p: QPainter, dpr: float) -> None:
         """Draw the item with painter ``p`` (item coordinates), ``dpr`` device pixels a pixel."""
         raise NotImplementedError
+
+    def _export(self, p: QPainter) -> None:
+        """Draw the item into an exporter's painter (PNG, SVG)."""
+        self._draw(p, 1.0)
 
     @staticmethod
     def _device(p: QPainter, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -323,6 +327,30 @@ class StyledPoints(_ArrayItem):
         dx, dy, st = dx[keep], dy[keep], st[keep]
         self._draw_groups(p, dx, dy, st, pixmaps, dpr)
 
+    def _export(self, p: QPainter) -> None:
+        """Markers (``thin=False``) as vector symbols, as a ``ScatterPlotItem`` exports them
+        (the size times the exporter's ``resolutionScale``, the pen as it is)."""
+        if self.thin:
+            self._draw(p, 1.0)
+            return
+        opts = self._exportOpts if isinstance(self._exportOpts, dict) else {}
+        scale = float(opts.get("resolutionScale", 1.0))
+        dx, dy, st, idx = self._visible_points(p, len(self.specs))
+        p.save()
+        p.setRenderHint(QPainter.RenderHint.Antialiasing, bool(opts.get("antialias", True)))
+        for i in self._export_order(st):
+            symbol, size, pen, brush = self._export_spec(int(st[i]), int(idx[i]))
+            p.resetTransform()
+            p.translate(float(dx[i]), float(dy[i]))
+            drawSymbol(p, symbol, size * scale, pen, brush)
+        p.restore()
+
+    def _export_order(self, st: np.ndarray) -> np.ndarray:
+        return np.argsort(st, kind="stable")  # as drawn: by style, in order within one
+
+    def _export_spec(self, style: int, i: int):
+        return self.specs[style]
+
     def _draw_groups(self, p: QPainter, dx, dy, group, pixmaps, dpr: float) -> None:
         """Fragments of ``pixmaps[g]`` at device ``dx, dy``, sorted by ``group`` g."""
         bounds = np.flatnonzero(np.r_[True, group[1:] != group[:-1], True])
@@ -364,6 +392,13 @@ class StyledArrows(StyledPoints):
 
     def angle_keys(self) -> np.ndarray:
         return self._angle_key
+
+    def _export_order(self, st: np.ndarray) -> np.ndarray:
+        return np.arange(st.size)  # as drawn: in the order of the data
+
+    def _export_spec(self, style: int, i: int):
+        _, size, pen, brush = self.specs[style]
+        return self._symbol_for(int(self._angle_key[i]) % 36), size, pen, brush
 
     def _atlas_for(self, keys: np.ndarray, dpr: float) -> tuple[QPixmap, int]:
         """One pixmap holding the symbol of each (style, direction) key, side by side."""
