@@ -148,6 +148,13 @@ TRICKY = {
     "lone cr": "\r".join(NAV_ROWS) + "\r",
     "mixed cr": NAV_ROWS[0] + "\r\n" + NAV_ROWS[1] + "\r" + NAV_ROWS[2] + "\n",
     "bom": "\ufeff" + "\n".join(NAV_ROWS),
+    "bom only": "\ufeff",
+    "bom blank": "\ufeff\n",
+    "bom comment": "\ufeff# c\n" + "\n".join(NAV_ROWS),
+    "bom crlf": "\ufeff" + "\r\n".join(NAV_ROWS),
+    "one byte": "5",
+    "two bytes": "5\n",
+    "utf-16": "\n".join(NAV_ROWS).encode("utf-16"),
     "leading blanks": "\n".join("   \t " + r for r in NAV_ROWS),
     "trailing blanks": "\n".join(r + " \t  " for r in NAV_ROWS),
     "blank lines": "\n\n  \n" + "\n \t\n".join(NAV_ROWS) + "\n\n\n",
@@ -250,11 +257,14 @@ def test_bulk_path_is_taken(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", ["quoted id", "non-ascii id", "lone cr", "nul", "form feed",
-                                  "empty", "only comments"])
+                                  "empty", "only comments", "del", "quote in comment"])
 def test_bulk_path_steps_aside(name: str) -> None:
     path = write(f"aside_{abs(hash(name))}.txt", TRICKY[name])
     data = path.read_bytes()
-    assert tt._read_bulk(str(path), data, range(1, 8), None, False) is None
+    buf = np.zeros(len(data) + 2 * tt._PAD, np.uint8)
+    buf[tt._PAD : tt._PAD + len(data)] = np.frombuffer(data, np.uint8)
+    assert tt._read_bulk(str(path), buf, len(data), range(1, 8), None, False) is None
+    assert buf[tt._PAD : tt._PAD + len(data)].tobytes() == data  # left as read
 
 
 def test_benchmark_like_file_is_read_in_bulk(tmp_path: Path) -> None:

@@ -54,6 +54,7 @@ import csv
 import gc
 import os
 import re
+import threading
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -341,6 +342,7 @@ def _comment_header(
 BULK = True
 
 _PAD = 16  # blank bytes before and after a file's bytes in _Bulk.u
+_SCAN = 1 << 18  # bytes checked per step when a file is first scanned
 _MAX_STEPS = 256  # leading or trailing blanks stepped over per line or field
 _CHUNK = 1 << 14  # rows split and converted per step (the temporaries stay in the cache)
 _BLANK = 32  # bytes <= this in a bulk buffer: space, tab, CR, LF
@@ -490,36 +492,64 @@ def _strip_blanks(u: np.ndarray, pos: np.ndarray, other: np.ndarray, step: int) 
     return not todo.size
 
 
+def _read_padded(f) -> tuple[np.ndarray, int] | bytes:
+    """A regular file's bytes at ``[_PAD, _PAD + n)`` of a new array (read once), or as bytes."""
+    try:
+        size = os.fstat(f.fileno()).st_size
+    except (OSError, AttributeError, ValueError):
+        size = 0
+    if not BULK or size <= 0:
+        return f.read()
+    buf = np.empty(size + 2 * _PAD, np.uint8)
+    got = f.readinto(memoryview(buf)[_PAD : _PAD + size])
+    more = f.read()
+    if got != size or more:  # the file changed while read
+        return buf[_PAD : _PAD + got].tobytes() + more
+    return buf, size
+
+
 def _read_bulk(
     path: str,
-    data: bytes,
+    u: np.ndarray,
+    size: int,
     numeric_positions: Sequence[int],
     header: bool | None,
     header_in_comment: bool,
 ) -> TextTable | None:
-    """:func:`read_table` of a plain file; None when the general path must read it."""
-    offset = len(codecs.BOM_UTF8) if data.startswith(codecs.BOM_UTF8) else 0
-    n = len(data) - offset
-    if n == 0 or b'"' in data or b"'" in data:
-        return None
-    u = np.empty(n + 2 * _PAD, np.uint8)
+    """:func:`read_table` of a plain file; None when the general path must read it.
+
+    ``u`` holds the file's ``size`` bytes at ``[_PAD, _PAD + size)``; they are
+    changed only when a table is made (a byte-order mark becomes blanks).
+    """
     u[:_PAD] = _BLANK
-    u[-_PAD:] = _BLANK
-    body = u[_PAD:-_PAD]
-    body[:] = np.frombuffer(data, np.uint8, offset=offset)
-    if body.max() > 126:
+    u[_PAD + size :] = _BLANK
+    bom = len(codecs.BOM_UTF8)
+    offset = bom if u[_PAD : _PAD + bom].tobytes() == codecs.BOM_UTF8 and size >= bom else 0
+    n = size - offset
+    if n <= 0:
         return None
-    control = np.flatnonzero(body < 32)
+    body = u[_PAD + offset : _PAD + size]
+    control_parts = []
+    for i in range(0, n, _SCAN):  # in blocks: the temporaries stay in the cache
+        block = body[i : i + _SCAN]
+        if block.max() > 126 or ((block == 34) | (block == 39)).any():
+            return None  # not ASCII, a control byte 127, or a quote
+        found = np.flatnonzero(block < 32)
+        found += i
+        control_parts.append(found)
+    control = np.concatenate(control_parts)
+    del control_parts
     kind = body[control]
     is_lf = kind == 10
     other = control[~is_lf & (kind != 9)]
     if other.size:  # only CR, and only right before LF
         if other[-1] + 1 >= n or (body[other] != 13).any() or (body[other + 1] != 10).any():
             return None
-    lf = control[is_lf] + _PAD
+    base = _PAD + offset
+    lf = control[is_lf] + base
     del control, kind, is_lf
-    start = np.concatenate(([_PAD], lf + 1))
-    end = np.concatenate((lf, [_PAD + n]))
+    start = np.concatenate(([base], lf + 1))
+    end = np.concatenate((lf, [base + n]))
     if start[-1] == end[-1]:  # the file ends with a line end
         start, end = start[:-1], end[:-1]
     if other.size:
@@ -535,6 +565,7 @@ def _read_bulk(
     keep = np.flatnonzero((first < end) & (u[first] != 35))
     if keep.size == 0:
         return None
+    u[_PAD:base] = _BLANK  # the byte-order mark
 
     def stripped(i: int) -> str:
         return u[start[i] : end[i]].tobytes().decode("ascii").strip()
@@ -732,12 +763,16 @@ def read_table(
     path = os.fspath(path)
     try:
         with open(path, "rb") as f:
-            data = f.read()
+            data = _read_padded(f)
     except OSError as err:
         raise InputError(path, f"cannot read the file: {err.strerror or err}") from None
-    table = _read_bulk(path, data, numeric_positions, header, header_in_comment) if BULK else None
-    if table is not None:
-        return table
+    if not isinstance(data, bytes):
+        buf, size = data
+        table = _read_bulk(path, buf, size, numeric_positions, header, header_in_comment)
+        if table is not None:
+            return table
+        data = buf[_PAD : _PAD + size].tobytes()
+        del buf
     text = _decode(path, data)
     del data
     if "\r" in text:  # universal newlines: a lone \r ends a line too (also in a \n file)
@@ -831,10 +866,14 @@ def _slow_floats(table: TextTable, columns: Mapping[str, int], needed: int) -> n
     return out
 
 
+#: Readers may run in threads (io/loader.py reads the AT and navigation files side by side).
+_WARNINGS_LOCK = threading.Lock()
+
+
 def _loadtxt(table: TextTable, dtype, usecols: list[int], ndmin: int) -> np.ndarray | None:
     """``np.loadtxt`` of the table's lines (the C parser), or None on any failure."""
     try:
-        with warnings.catch_warnings():
+        with _WARNINGS_LOCK, warnings.catch_warnings():  # catch_warnings is process-wide
             warnings.simplefilter("ignore")
             return np.loadtxt(
                 table.lines,
