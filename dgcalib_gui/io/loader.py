@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core import parallel
 from ..core.frames import Ellipsoid, navigation_to_geodetic, parse_crs
 from ..core.geometry import Observations
 from ..errors import InputError
@@ -83,9 +84,14 @@ def read_project_files(project: Project,
                       (f"{block.prefix}navigation.path", block.navigation_path)):
         if not path.is_file():
             raise InputError(path, f"file not found ({key} in {project.path})")
-    at_records = read_at(block.at_path, format=at["format"], angle_unit=at["angle_unit"],
-                         columns=at["columns"])
-    return at_records, read_project_navigation(project, block)
+    # The two files side by side (numpy releases the GIL); an error of the AT file is
+    # raised before one of the navigation file, as when read one after the other.
+    at_records, nav_records = parallel.run(
+        lambda: read_at(block.at_path, format=at["format"], angle_unit=at["angle_unit"],
+                        columns=at["columns"]),
+        lambda: read_project_navigation(project, block),
+    )
+    return at_records, nav_records
 
 
 def read_project_navigation(project: Project, block: Block | None = None) -> NavigationRecords:
@@ -133,9 +139,20 @@ def match(at: ATRecords, nav: NavigationRecords) -> tuple[np.ndarray, np.ndarray
 
 def _load_block(project: Project, block: Block):
     at, nav = read_project_files(project, block)
-    ia, inav, at_only, nav_only = match(at, nav)
-    warnings = list(at.warnings) + list(nav.warnings)
-    warnings += input_warnings(block, at, nav)  # plausibility (io/checks.py)
+
+    def matched():
+        ia, inav, at_only, nav_only = match(at, nav)
+        llh = None
+        if ia.size:
+            llh = navigation_to_geodetic(nav.position[inav], block.navigation["crs"],
+                                         project.crs)
+        return ia, inav, at_only, nav_only, llh
+
+    # The plausibility checks (io/checks.py) beside the match and the conversion; errors
+    # come in the order of the steps one after the other (checks, no match, conversion).
+    checked, (ia, inav, at_only, nav_only, llh) = parallel.run(
+        lambda: input_warnings(block, at, nav), matched)
+    warnings = list(at.warnings) + list(nav.warnings) + checked
     if ia.size == 0:
         raise InputError(project.path, f"no image id is in both {at.path} and {nav.path} "
                          f"(e.g. AT {at.image_id[:1].tolist()}, navigation "
@@ -146,7 +163,6 @@ def _load_block(project: Project, block: Block):
     if nav_only:
         warnings.append(f"{len(nav_only)} navigation record(s) have no AT image: "
                         + ", ".join(nav_only[:10]) + (" ..." if len(nav_only) > 10 else ""))
-    llh = navigation_to_geodetic(nav.position[inav], block.navigation["crs"], project.crs)
     time_s = (nav.time_s[inav] if nav.time_s is not None
               else np.full(ia.size, np.nan))
     obs = Observations(
