@@ -499,3 +499,58 @@ def test_wrapped_is_the_mod_formula(values: list[float], unit: str) -> None:
     full = checks._FULL_TURN[unit]
     expected = -(np.mod(-v + full / 2.0, full) - full / 2.0)
     assert checks._wrapped(v, unit).tobytes() == expected.tobytes()
+
+
+# ------------------------------------------------- the loader's threads keep the order
+
+
+def broken_copy(tmp_path: Path, at: bool, nav: bool, disjoint: bool = False) -> Path:
+    from conftest import SAMPLES
+
+    src = SAMPLES / "oeepe_c1_5000"
+    for name in ("project.dgcal", "at_eo.txt", "gnss_imu.txt"):
+        (tmp_path / name).write_bytes((src / name).read_bytes())
+    for name, bad in (("at_eo.txt", at), ("gnss_imu.txt", nav)):
+        lines = (tmp_path / name).read_text().splitlines(keepends=True)
+        if bad:
+            lines[5] = lines[5].replace(".", "x", 1)
+        if disjoint and name == "gnss_imu.txt":
+            lines = [("N" + s) if s.strip() and not s.startswith("#") else s for s in lines]
+        (tmp_path / name).write_text("".join(lines))
+    return tmp_path / "project.dgcal"
+
+
+@pytest.mark.parametrize(("at", "nav", "expected"), [
+    (True, True, "at_eo.txt:6:"), (True, False, "at_eo.txt:6:"), (False, True, "gnss_imu.txt:6:"),
+])
+def test_loader_errors_in_file_order(tmp_path: Path, at: bool, nav: bool, expected: str) -> None:
+    from dgcalib_gui.io.loader import load_project_data
+    from dgcalib_gui.io.project import Project
+
+    with pytest.raises(InputError, match=expected):
+        load_project_data(Project.load(broken_copy(tmp_path, at, nav)))
+
+
+def test_loader_no_common_id(tmp_path: Path) -> None:
+    from dgcalib_gui.io.loader import load_project_data
+    from dgcalib_gui.io.project import Project
+
+    with pytest.raises(InputError, match="no image id is in both"):
+        load_project_data(Project.load(broken_copy(tmp_path, False, False, disjoint=True)))
+
+
+def test_loader_same_in_threads_and_serially(monkeypatch) -> None:
+    from conftest import SAMPLES
+
+    from dgcalib_gui.io.loader import load_project_data
+    from dgcalib_gui.io.project import Project
+
+    def snapshot() -> tuple:
+        data = load_project_data(Project.load(SAMPLES / "oeepe_c1_5000" / "project.dgcal"))
+        arrays = [(k, v.tobytes()) for k, v in sorted(vars(data.obs).items())
+                  if isinstance(v, np.ndarray)]
+        return arrays, data.report.lines(), data.report.warnings
+
+    threaded = snapshot()
+    monkeypatch.setenv("DGCALIB_THREADS", "1")
+    assert snapshot() == threaded
