@@ -137,10 +137,14 @@ def read_navigation(
 
     values = tt.float_columns(table, {role: index[role] for role in numeric}, needed)
     got = dict(zip(numeric, values.T))
+    where = {role: j for j, role in enumerate(numeric)}
+
+    def columns_of(roles) -> np.ndarray:  # = np.column_stack([got[r] for r in roles])
+        return np.ascontiguousarray(values[:, [where[r] for r in roles]])
     image_id = tt.str_column(table, index["image_id"], "image_id", needed)
     strip = tt.str_column(table, index["strip"], "strip", needed) if "strip" in index else None
     tt.check_unique_ids(path, image_id, table.line)
-    position = np.column_stack([got[role] for role in required[1:4]])
+    position = columns_of(required[1:4])
     if geographic:
         _check_geographic(table, position, index)
     return NavigationRecords(
@@ -150,7 +154,7 @@ def read_navigation(
         time_s=np.ascontiguousarray(got["time"]) if "time" in got else None,
         position=position,
         geographic=bool(geographic),
-        rph_rad=to_radians(np.column_stack([got[role] for role in _ANGLES]), unit),
+        rph_rad=to_radians(columns_of(_ANGLES), unit),
         strip=strip,
         warnings=[],
     )

@@ -598,6 +598,11 @@ class _Lines:
         return self._text_of(i)
 
 
+def _windows(u: np.ndarray) -> np.ndarray:
+    """Every 16 bytes of ``u``: item i is ``u[i:i + 16]`` (one gather copies 16 bytes each)."""
+    return np.ndarray((u.size - 15,), dtype="V16", buffer=u, strides=(1,))
+
+
 def _bulk_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
     """The numbers in ``u[s:e]`` (1-D bounds) when all are plain decimals, else None.
 
@@ -618,8 +623,7 @@ def _bulk_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | N
     chars = (e - s) - (negative | (lead == 43))
     if chars.min() < 1 or chars.max() > 16:
         return None
-    words = np.ndarray((u.size - 15,), dtype="V16", buffer=u, strides=(1,))[e - 16]
-    words = words.view(_U64).reshape(-1, 2)
+    words = _windows(u)[e - 16].view(_U64).reshape(-1, 2)
     b = words.view(np.uint8)
     b -= 48  # digits 0..9, the dot 0xfe, anything else something else
     words &= _KEEP.take(chars).view(_U64).reshape(-1, 2)  # nothing before the field
@@ -700,9 +704,9 @@ def _bulk_strings(table: TextTable, index: int, allow_empty: bool) -> np.ndarray
     s = e = None
     if index == 0 and bulk.sep is None:  # the first token: from the row's first non-blank byte
         s = bulk.first
-        window = as_strided(u, shape=(u.size - 15, 16), strides=(1, 1))[s] <= _BLANK
-        length = window.argmax(axis=1)
-        e = s + length if window[np.arange(n), length].all() else None  # else a long id
+        window = _windows(u)[s].view(np.uint8).reshape(n, 16) <= _BLANK
+        length = window.argmax(axis=1)  # 0: no blank in the 16 bytes (u[s] is none), a long id
+        e = s + length if length.min() > 0 else None
     if e is None:
         parts = []
         for r0 in range(0, n, _CHUNK):
@@ -720,7 +724,10 @@ def _bulk_strings(table: TextTable, index: int, allow_empty: bool) -> np.ndarray
         u = np.concatenate([u, np.zeros(width, np.uint8)])
     if width == 0:
         return np.full(len(s), "", dtype="<U1")
-    rows = as_strided(u, shape=(u.size - width + 1, width), strides=(1, 1))[s]
+    if width <= 16:  # 16 bytes from each start (the padding keeps them inside u)
+        rows = _windows(u)[s].view(np.uint8).reshape(n, 16)[:, :width]
+    else:
+        rows = as_strided(u, shape=(u.size - width + 1, width), strides=(1, 1))[s]
     if length.min() < width:
         rows[np.arange(width) >= length[:, None]] = 0
     return rows.astype(np.uint32).view(f"<U{width}").reshape(-1)  # ASCII: code point = byte
