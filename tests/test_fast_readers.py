@@ -9,6 +9,7 @@ really be taken on the plain files it is meant for.
 from __future__ import annotations
 
 import math
+import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -185,6 +186,9 @@ TRICKY = {
     "long row": "\n".join(NAV_ROWS[:2] + [NAV_ROWS[2] + " 7 8 9"]),
     "duplicate": "\n".join(NAV_ROWS + [NAV_ROWS[0]]),
     "exponent": "\n".join(NAV_ROWS).replace("868.8313", "8.688313e2"),
+    "repr floats": "\n".join(NAV_ROWS).replace("868.8313", "868.83130000000005"),
+    "huge exponent": "\n".join(NAV_ROWS).replace("868.8313", "1e999"),
+    "tiny exponent": "\n".join(NAV_ROWS).replace("868.8313", "1e-999"),
     "nan": "\n".join(NAV_ROWS).replace("868.8313", "nan"),
     "inf": "\n".join(NAV_ROWS).replace("0.645113", "-inf"),
     "underscore": "\n".join(NAV_ROWS).replace("868.8313", "868_8313"),
@@ -242,7 +246,9 @@ def test_tricky_files_same_on_both_paths(name: str, block_rows: None) -> None:
                                   "leading blanks", "tabs", "semicolon blanks", "comma",
                                   "blank lines", "comment between", "hash in data",
                                   "trailing dot", "leading dot", "plus", "zero",
-                                  "integers", "moving dot", "ids of two lengths"])
+                                  "integers", "moving dot", "ids of two lengths",
+                                  "exponent", "repr floats", "16 chars", "17 chars",
+                                  "mantissa 2**53+1", "many digits", "latitude"])
 def test_bulk_path_is_taken(name: str) -> None:
     path = write(f"taken_{abs(hash(name))}.txt", TRICKY[name])
     table = tt.read_table(path, numeric_positions=range(1, 8))
@@ -287,18 +293,18 @@ def test_benchmark_like_file_is_read_in_bulk(tmp_path: Path) -> None:
 # ----------------------------------------------------------------- the numbers
 
 
-def bulk_numbers(texts: list[str]) -> np.ndarray | None:
-    """_bulk_numbers of these fields, one per line of a bulk buffer."""
+def bulk_numbers(texts: list[str], convert=None) -> np.ndarray | None:
+    """_bulk_numbers (or ``convert``) of these fields, one per line of a bulk buffer."""
     data = "\n".join(texts).encode("ascii")
     u = np.full(len(data) + 2 * tt._PAD, tt._BLANK, np.uint8)
     u[tt._PAD : -tt._PAD] = np.frombuffer(data, np.uint8)
     lengths = np.array([len(t) for t in texts])
     s = tt._PAD + np.concatenate(([0], np.cumsum(lengths + 1)[:-1]))
-    return tt._bulk_numbers(u, s, s + lengths)
+    return (convert or tt._bulk_numbers)(u, s, s + lengths)
 
 
-def reference(texts: list[str]) -> np.ndarray | None:
-    """float() of each, None when one is not a plain decimal the bulk path takes."""
+def plain_reference(texts: list[str]) -> np.ndarray | None:
+    """float() of each, None when one is not a plain decimal the SWAR path takes."""
     out = []
     for t in texts:
         body = t[1:] if t[:1] in "+-" else t
@@ -312,6 +318,16 @@ def reference(texts: list[str]) -> np.ndarray | None:
     return np.array(out)
 
 
+LITERAL = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+
+
+def reference(texts: list[str]) -> np.ndarray | None:
+    """float() of each, None when one is not a decimal literal the bulk path takes."""
+    if any(len(t) > tt._CAST_WIDTH or not LITERAL.fullmatch(t) for t in texts):
+        return None
+    return np.array([float(t) for t in texts])
+
+
 DECIMAL = st.builds(
     lambda sign, a, b, dot: sign + a + ("." + b if dot else b),
     st.sampled_from(["", "", "-", "+"]),
@@ -319,7 +335,9 @@ DECIMAL = st.builds(
     st.text("0123456789", max_size=10),
     st.booleans(),
 )
-FIELD = st.one_of(DECIMAL, st.text("0123456789.+-eE_x/ ", min_size=1, max_size=18))
+EXPONENT = st.builds(lambda m, e, sign, x: m + e + sign + x, DECIMAL, st.sampled_from("eE"),
+                     st.sampled_from(["", "-", "+"]), st.text("0123456789", max_size=4))
+FIELD = st.one_of(DECIMAL, EXPONENT, st.text("0123456789.+-eE_x/ ", min_size=1, max_size=18))
 
 
 @SETTINGS
@@ -327,6 +345,20 @@ FIELD = st.one_of(DECIMAL, st.text("0123456789.+-eE_x/ ", min_size=1, max_size=1
 @example(["0.1", "-0.0", "9007199254740992", "900719925474099.2", ".5", "5.", "+7"])
 @example(["123456789012345.6", "0.0000000000000001", "1234567890123456"])
 @example(["1.5", "2.25", "-3.125"])  # one place for the dot
+def test_plain_numbers_are_float(texts: list[str]) -> None:
+    expected = plain_reference(texts)
+    got = bulk_numbers(texts, tt._plain_numbers)
+    if expected is None:
+        assert got is None
+    else:
+        assert got is not None and got.tobytes() == expected.tobytes()
+
+
+@SETTINGS
+@given(st.lists(st.one_of(DECIMAL, EXPONENT), min_size=1, max_size=40))
+@example(["1e5", "1E+05", "-1.5e-3", ".5e1", "5.e2", "+7", "1e-400", "1e999", "-0"])
+@example(["0.12345678901234567890123", "12345678901234567890", "4.9406564584124654e-324"])
+@example(["588438.63250000002", "6553817.268100001", "-0.30290100000000003"])  # repr() floats
 def test_bulk_numbers_are_float(texts: list[str]) -> None:
     expected = reference(texts)
     got = bulk_numbers(texts)
@@ -338,6 +370,21 @@ def test_bulk_numbers_are_float(texts: list[str]) -> None:
 
 @SETTINGS
 @given(st.lists(FIELD, min_size=1, max_size=20))
+@example(["1_0"])
+@example(["nan"])
+@example(["e5"])
+@example(["1e"])
+@example(["+e5"])
+@example(["1e5e5"])
+@example(["1e+-5"])
+@example(["1.5.e3"])
+@example(["1e5.0"])
+@example(["+-1"])
+@example(["1+2"])
+@example(["0x10"])
+@example(["."])
+@example(["-."])
+@example([".e5"])
 def test_bulk_numbers_refuse_what_they_do_not_take(texts: list[str]) -> None:
     texts = [t for t in texts if t.strip() == t and " " not in t and t]
     if not texts:
@@ -353,11 +400,20 @@ def test_bulk_numbers_refuse_what_they_do_not_take(texts: list[str]) -> None:
 def test_bulk_numbers_near_two_to_the_53() -> None:
     for text in ["9007199254740991", "9007199254740992", "9007199254740993", "9999999999999999",
                  "0.9007199254740993", "90071992547409.92", "-9007199254740992"]:
-        expected = reference([text])
+        plain = bulk_numbers([text], tt._plain_numbers)
+        assert (plain is None) == (plain_reference([text]) is None), text
         got = bulk_numbers([text])
-        assert (got is None) == (expected is None), text
-        if got is not None:
-            assert got[0] == float(text) and math.copysign(1, got[0]) == math.copysign(1, float(text))
+        assert got is not None and got[0] == float(text)
+        assert math.copysign(1, got[0]) == math.copysign(1, float(text))
+
+
+def test_numbers_as_loadtxt_reads_them() -> None:
+    rng = np.random.default_rng(11)
+    values = rng.normal(size=3000) * 10.0 ** rng.integers(-30, 30, 3000)
+    texts = [repr(float(v)) for v in values] + [f"{v:.17g}" for v in values] + [f"{v:.3e}" for v in values]
+    got = bulk_numbers(texts)
+    expected = np.loadtxt(texts, ndmin=1)
+    assert got is not None and got.tobytes() == expected.tobytes()
 
 
 # ---------------------------------------------------------- random whole files

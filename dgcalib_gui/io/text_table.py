@@ -342,6 +342,7 @@ def _comment_header(
 BULK = True
 
 _PAD = 16  # blank bytes before and after a file's bytes in _Bulk.u
+_CAST_WIDTH = 64  # longest number (with an exponent, or long) converted in bulk
 _SCAN = 1 << 18  # bytes checked per step when a file is first scanned
 _MAX_STEPS = 256  # leading or trailing blanks stepped over per line or field
 _CHUNK = 1 << 14  # rows split and converted per step (the temporaries stay in the cache)
@@ -603,7 +604,7 @@ def _windows(u: np.ndarray) -> np.ndarray:
     return np.ndarray((u.size - 15,), dtype="V16", buffer=u, strides=(1,))
 
 
-def _bulk_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
+def _plain_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
     """The numbers in ``u[s:e]`` (1-D bounds) when all are plain decimals, else None.
 
     ``[+-]digits[.digits]`` with at least one digit, at most 16 characters after
@@ -655,6 +656,51 @@ def _bulk_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | N
     out /= scale
     np.negative(out, out=out, where=negative)
     return out
+
+
+def _bulk_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
+    """The numbers in ``u[s:e]`` (1-D bounds): plain decimals, else decimal literals, else None."""
+    out = _plain_numbers(u, s, e)
+    return out if out is not None else _cast_numbers(u, s, e)
+
+
+def _cast_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
+    """Decimal literals of any length, with an exponent or not, else None.
+
+    ``[+-]digits[.digits][(e|E)[+-]digits]`` (at least one mantissa digit, and
+    one exponent digit after an ``e``), at most :data:`_CAST_WIDTH` characters:
+    checked here, then converted by numpy's bytes-to-float cast, which rounds
+    correctly as ``float()`` and ``numpy.loadtxt`` do (anything they read
+    differently, such as ``1_000``, ``nan`` or ``0x10``, is refused here).
+    """
+    length = e - s
+    width = int(length.max())
+    if length.min() < 1 or width > _CAST_WIDTH:
+        return None
+    if int(s.max()) + width > u.size:
+        u = np.concatenate([u, np.zeros(width, np.uint8)])
+    m = as_strided(u, shape=(u.size - width + 1, width), strides=(1, 1))[s]
+    col = np.arange(width)
+    inside = col < length[:, None]
+    m[~inside] = 0
+    digit = (m >= 48) & (m <= 57)
+    dot = m == 46
+    sign = (m == 43) | (m == 45)
+    expo = (m == 101) | (m == 69)
+    if ((digit | dot | sign | expo) != inside).any():
+        return None
+    n_exp = np.count_nonzero(expo, axis=1)
+    if n_exp.max() > 1 or np.count_nonzero(dot, axis=1).max() > 1:
+        return None
+    at = np.where(n_exp > 0, expo.argmax(axis=1), length)[:, None]  # the e, or the end
+    if (sign & ~((col == 0) | ((col == at + 1) & (n_exp > 0)[:, None]))).any():
+        return None  # a sign elsewhere than first or right after the e
+    if (dot & (col > at)).any() or np.count_nonzero(digit & (col < at), axis=1).min() < 1:
+        return None  # a dot in the exponent, or no mantissa digit
+    if ((n_exp > 0) & (np.count_nonzero(digit & (col > at), axis=1) == 0)).any():
+        return None  # an e without exponent digits
+    with np.errstate(all="ignore"):  # 1e999 is inf, 1e-999 is 0, as with float()
+        return m.view(f"S{width}").reshape(-1).astype(np.float64)
 
 
 def _eight_digits(words: np.ndarray) -> np.ndarray:
