@@ -78,8 +78,22 @@ def table_outcome(path: Path, **kw) -> tuple:
         t = tt.read_table(path, **kw)
     except InputError as err:
         return ("error", str(err))
+    columns = []
+    for index in range(4):
+        for allow_empty in (False, True):
+            try:
+                c = tt.str_column(t, index, "c", allow_empty=allow_empty)
+                columns.append((c.dtype.str, c.tobytes()))
+            except InputError as err:
+                columns.append(str(err))
+        try:
+            c = tt.float_columns(t, {"a": index, "b": index + 1})
+            columns.append(c.tobytes())
+        except InputError as err:
+            columns.append(str(err))
     return (
         "ok",
+        columns,
         t.header,
         t.header_line,
         t.line.dtype.str,
@@ -167,6 +181,18 @@ TRICKY = {
     "tab trailing empty crlf": "\r\n".join(r.replace(" ", "\t") + "\t" for r in NAV_ROWS),
     "tab header crlf": "\r\n".join(["id\tt\tx\ty\tz\tr\tp\th"]
                                     + [r.replace(" ", "\t") for r in NAV_ROWS]),
+    "tab empty id": "\n".join("\t" + r.split(" ", 1)[1].replace(" ", "\t") for r in NAV_ROWS),
+    "tab blank id": "\n".join("  \t" + r.split(" ", 1)[1].replace(" ", "\t") for r in NAV_ROWS),
+    "tab spaced id": "\n".join(" " + r.replace(" ", " \t", 1).replace(" ", "\t")
+                                for r in NAV_ROWS),
+    "semicolon empty id": "\n".join(";" + r.split(" ", 1)[1].replace(" ", ";") for r in NAV_ROWS),
+    "semicolon id blanks": "\n".join(r.replace(" ", " x y ;", 1).replace(" ", ";")
+                                      for r in NAV_ROWS),
+    "comma long and empty ids": "\n".join(
+        [",".join(["", *NAV_ROWS[0].split()[1:]]), ",".join(["ID_" + "9" * 30, *NAV_ROWS[1].split()[1:]]),
+         NAV_ROWS[2].replace(" ", ",")]),
+    "comma ids of 16": "\n".join(r.replace("0001", "ABCDEFGHIJ0001", 1).replace(" ", ",")
+                                  for r in NAV_ROWS),
     "semicolon crlf": "\r\n".join(r.replace(" ", ";") for r in NAV_ROWS) + "\r\n",
     "tab blanks in fields": "\n".join(r.replace(" ", " \t  ") for r in NAV_ROWS),
     "semicolon": "\n".join(r.replace(" ", ";") for r in NAV_ROWS),
@@ -411,9 +437,13 @@ def test_numbers_as_loadtxt_reads_them() -> None:
     rng = np.random.default_rng(11)
     values = rng.normal(size=3000) * 10.0 ** rng.integers(-30, 30, 3000)
     texts = [repr(float(v)) for v in values] + [f"{v:.17g}" for v in values] + [f"{v:.3e}" for v in values]
-    got = bulk_numbers(texts)
     expected = np.loadtxt(texts, ndmin=1)
+    got = bulk_numbers(texts, tt._cast_numbers)
     assert got is not None and got.tobytes() == expected.tobytes()
+    assert bulk_numbers(texts) is None  # mostly not plain: loadtxt is faster
+    mixed = [f"{v:.6f}" for v in rng.normal(size=5000) * 100] + texts[:200]
+    got = bulk_numbers(mixed)  # a few not plain: converted beside the plain ones
+    assert got is not None and got.tobytes() == np.loadtxt(mixed, ndmin=1).tobytes()
 
 
 # ---------------------------------------------------------- random whole files
@@ -610,3 +640,17 @@ def test_loader_same_in_threads_and_serially(monkeypatch) -> None:
     threaded = snapshot()
     monkeypatch.setenv("DGCALIB_THREADS", "1")
     assert snapshot() == threaded
+
+
+@SETTINGS
+@given(st.lists(FIELD, min_size=1, max_size=30))
+def test_plain_numbers_per_token(texts: list[str]) -> None:
+    texts = [t for t in texts if t.strip() == t and " " not in t and t]
+    if not texts:
+        return
+    values, plain = bulk_numbers(texts, lambda u, s, e: tt._plain_numbers(u, s, e, per_token=True))
+    for t, v, p in zip(texts, values, plain):
+        expected = plain_reference([t])
+        assert p == (expected is not None), t
+        if p:
+            assert v.tobytes() == expected.tobytes()

@@ -473,9 +473,16 @@ class _Bulk:
         else:  # one field per row
             stop = np.broadcast_to(end, (len(cols), n)).copy()
             begin = np.broadcast_to(start, stop.shape).copy()
-        if not (_strip_blanks(self.u, begin, stop, 1) and _strip_blanks(self.u, stop, begin, -1)):
+        if self._blanks_in(seg) and not (
+            _strip_blanks(self.u, begin, stop, 1) and _strip_blanks(self.u, stop, begin, -1)
+        ):
             return None
         return begin, stop
+
+    def _blanks_in(self, seg: np.ndarray) -> bool:
+        """Whether bytes of the rows could be blanks around a field (space; tab unless the
+        separator), so that the fields need stripping."""
+        return bool((seg == 32).any() or (self.sep != 9 and (seg == 9).any()))
 
 
 def _strip_blanks(u: np.ndarray, pos: np.ndarray, other: np.ndarray, step: int) -> bool:
@@ -604,7 +611,7 @@ def _windows(u: np.ndarray) -> np.ndarray:
     return np.ndarray((u.size - 15,), dtype="V16", buffer=u, strides=(1,))
 
 
-def _plain_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
+def _plain_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray, per_token: bool = False):
     """The numbers in ``u[s:e]`` (1-D bounds) when all are plain decimals, else None.
 
     ``[+-]digits[.digits]`` with at least one digit, at most 16 characters after
@@ -618,19 +625,24 @@ def _plain_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | 
     (SWAR, as simdjson's ``parse_eight_digits_unrolled``); then the zero digit
     at the dot is taken out again. A column whose dot is at one place in every
     field (``%.4f``) skips the search for the dot.
+
+    With ``per_token``: ``(values, plain)``, the values right where ``plain``.
     """
     lead = u[s]
     negative = lead == 45
     chars = (e - s) - (negative | (lead == 43))
-    if chars.min() < 1 or chars.max() > 16:
+    if per_token:
+        plain = (chars >= 1) & (chars <= 16)
+        chars = np.clip(chars, 0, 16)
+    elif chars.min() < 1 or chars.max() > 16:
         return None
     words = _windows(u)[e - 16].view(_U64).reshape(-1, 2)
     b = words.view(np.uint8)
     b -= 48  # digits 0..9, the dot 0xfe, anything else something else
     words &= _KEEP.take(chars).view(_U64).reshape(-1, 2)  # nothing before the field
     first = np.flatnonzero(b[0] == 0xFE)
-    if first.size == 1 and (b[:, first[0]] == 0xFE).all():  # one place for every dot
-        col = int(first[0])
+    if not per_token and first.size == 1 and (b[:, first[0]] == 0xFE).all():
+        col = int(first[0])  # one place for every dot
         b[:, col] = 0
         if (b > 9).any() or chars.min() < 2:
             return None
@@ -641,27 +653,45 @@ def _plain_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | 
     else:
         dot = (b == 0xFE).view(_U64).reshape(-1, 2)  # 0x01 in the bytes of a dot
         words ^= dot * np.uint64(0xFE)
-        if (b > 9).any():
-            return None
         packed = (dot * _GATHER_BITS) >> np.uint64(56)  # bit i: a dot in byte i of the word
         code = _DOT_CODE.take(packed[:, 0] | (packed[:, 1] << np.uint64(8)))
-        if code.max() > 16 or ((chars == 1) & (code < 16)).any():
-            return None  # two dots, or a dot alone
+        if per_token:  # no other byte, at most one dot, not a dot alone
+            plain &= ~(b > 9).any(axis=1) & (code <= 16) & ~((chars == 1) & (code < 16))
+            code = np.minimum(code, 16)
+        elif (b > 9).any() or code.max() > 16 or ((chars == 1) & (code < 16)).any():
+            return None
         value = _eight_digits(words)
         value -= (value // _DOT_DIVISOR.take(code)) * _DOT_NINES.take(code)
         scale = _DOT_SCALE.take(code)
-    if value.max() > 2**53:
+    if per_token:
+        plain &= value <= 2**53
+    elif value.max() > 2**53:
         return None
     out = value.astype(np.float64)
     out /= scale
     np.negative(out, out=out, where=negative)
-    return out
+    return (out, plain) if per_token else out
 
 
 def _bulk_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
-    """The numbers in ``u[s:e]`` (1-D bounds): plain decimals, else decimal literals, else None."""
+    """The numbers in ``u[s:e]`` (1-D bounds) when all are decimal literals, else None.
+
+    Plain decimals by :func:`_plain_numbers`; a few others (an exponent, a long
+    mantissa) by :func:`_cast_numbers`. When many are not plain (a file written
+    with ``repr``), None: numpy's cast is slower than ``loadtxt`` then.
+    """
     out = _plain_numbers(u, s, e)
-    return out if out is not None else _cast_numbers(u, s, e)
+    if out is not None:
+        return out
+    out, plain = _plain_numbers(u, s, e, per_token=True)
+    rest = np.flatnonzero(~plain)
+    if rest.size > max(64, s.size // 16):
+        return None
+    cast = _cast_numbers(u, s[rest], e[rest])
+    if cast is None:
+        return None
+    out[rest] = cast
+    return out
 
 
 def _cast_numbers(u: np.ndarray, s: np.ndarray, e: np.ndarray) -> np.ndarray | None:
@@ -732,11 +762,10 @@ def _bulk_floats(table: TextTable, indices: Sequence[int]) -> np.ndarray | None:
         bounds = bulk.fields(indices, max(indices) + 1, r0, r1)
         if bounds is None:
             return None
-        for j, (s, e) in enumerate(zip(*bounds)):
-            part = _bulk_numbers(bulk.u, s, e)
-            if part is None:
-                return None
-            out[r0:r1, j] = part
+        parts = [_bulk_numbers(bulk.u, s, e) for s, e in zip(*bounds)]
+        if any(part is None for part in parts):
+            return None
+        np.stack(parts, axis=1, out=out[r0:r1])  # a block's rows at a time
     return out
 
 
@@ -753,6 +782,16 @@ def _bulk_strings(table: TextTable, index: int, allow_empty: bool) -> np.ndarray
         window = _windows(u)[s].view(np.uint8).reshape(n, 16) <= _BLANK
         length = window.argmax(axis=1)  # 0: no blank in the 16 bytes (u[s] is none), a long id
         e = s + length if length.min() > 0 else None
+    elif index == 0:  # the first field: up to the first separator or the row's end
+        # (blanks before it are stripped, but a leading tab of a tab-separated row ends it)
+        s = (bulk.start if bulk.sep == 9 else bulk.first).copy()
+        window = _windows(u)[s].view(np.uint8).reshape(n, 16) == bulk.sep
+        window |= np.arange(16) >= (bulk.end - s)[:, None]
+        length = window.argmax(axis=1)  # 0: an empty field, or no end in 16 bytes (long)
+        if ((length > 0) | window[:, 0]).all():
+            e = s + length
+            if not (_strip_blanks(u, s, e, 1) and _strip_blanks(u, e, s, -1)):
+                e = None
     if e is None:
         parts = []
         for r0 in range(0, n, _CHUNK):
