@@ -103,7 +103,7 @@ def id_keys(ids: np.ndarray) -> np.ndarray | None:
     width = ids.dtype.itemsize // 4
     if ids.ndim != 1 or ids.dtype != np.dtype(f"<U{max(width, 1)}") or not 0 < width <= 8:
         return None
-    points = np.ascontiguousarray(ids).view(np.uint32).reshape(len(ids), width)
+    points = np.ascontiguousarray(ids).view("<u4").reshape(len(ids), width)
     if points.size and points.max() > 255:
         return None
     packed = np.zeros((len(ids), 8), np.uint8)

@@ -419,7 +419,9 @@ class _Bulk:
         The boundaries are found in the rows' bytes only (a block of rows at a
         time keeps the arrays in the cache): with runs of blanks the token edges
         (start, end, start, ...; the bytes just before and after the rows are
-        blank, so they pair up), with a separator its positions. When every row
+        blank, so they pair up), or the spaces when every blank is one space
+        between two other bytes (then ``split()`` is ``split(' ')``), with a
+        separator its positions. When every row
         holds the same number M of them and nothing lies between the rows
         (checked: the first of each row's M is in the row, so is the last, and
         there are N * M in all), they are an (N, M) grid; else each row's are
@@ -428,18 +430,26 @@ class _Bulk:
         None when a row has fewer than ``needed`` fields, or (with a separator) a
         field has more blanks around it than are stepped over.
         """
+        u = self.u
         start, end = self.start[r0:r1], self.end[r0:r1]
         b0 = int(start[0]) - 1
-        seg = self.u[b0 : int(end[-1]) + 1]
-        if self.sep is None:
+        seg = u[b0 : int(end[-1]) + 1]
+        tokens = self.sep is None
+        side = "left"
+        if tokens:  # single spaces between the tokens, none around them: split at the spaces
+            edges = np.flatnonzero(seg[1:-1] == 32)
+            edges += b0 + 1
+            tokens = (seg == 9).any() or not (
+                (u[edges - 1] > _BLANK).all() and (u[edges + 1] > _BLANK).all()
+            )
+        if tokens:
             blank = seg <= _BLANK
             edges = np.flatnonzero(blank[1:] != blank[:-1])
             edges += b0 + 1
             side = "right"  # a token can end at the end of its row
-        else:
+        elif self.sep is not None:
             edges = np.flatnonzero(seg == self.sep)
             edges += b0
-            side = "left"
         n = r1 - r0
         cols = np.asarray(indices, dtype=np.int64)
         m = int(np.searchsorted(edges, end[0], side))  # in the first row
@@ -462,10 +472,10 @@ class _Bulk:
             def boundary(k: np.ndarray) -> np.ndarray:
                 return edges[np.clip(first + k[:, None], 0, max(edges.size - 1, 0))]
 
-        n_fields = count // 2 if self.sep is None else count + 1
+        n_fields = count // 2 if tokens else count + 1
         if np.min(n_fields) < needed:
             return None
-        if self.sep is None:
+        if tokens:
             return boundary(2 * cols), boundary(2 * cols + 1)
         if edges.size:
             stop = np.where(cols[:, None] == n_fields - 1, end, boundary(cols))
@@ -473,8 +483,8 @@ class _Bulk:
         else:  # one field per row
             stop = np.broadcast_to(end, (len(cols), n)).copy()
             begin = np.broadcast_to(start, stop.shape).copy()
-        if self._blanks_in(seg) and not (
-            _strip_blanks(self.u, begin, stop, 1) and _strip_blanks(self.u, stop, begin, -1)
+        if self.sep is not None and self._blanks_in(seg) and not (
+            _strip_blanks(u, begin, stop, 1) and _strip_blanks(u, stop, begin, -1)
         ):
             return None
         return begin, stop
@@ -815,7 +825,7 @@ def _bulk_strings(table: TextTable, index: int, allow_empty: bool) -> np.ndarray
         rows = as_strided(u, shape=(u.size - width + 1, width), strides=(1, 1))[s]
     if length.min() < width:
         rows[np.arange(width) >= length[:, None]] = 0
-    return rows.astype(np.uint32).view(f"<U{width}").reshape(-1)  # ASCII: code point = byte
+    return rows.astype("<u4").view(f"<U{width}").reshape(-1)  # ASCII: code point = byte
 
 
 def read_table(
