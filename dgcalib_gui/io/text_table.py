@@ -28,18 +28,21 @@ Text rules
 Speed
 -----
 A file of printable ASCII (tabs, ``\\n`` or ``\\r\\n`` line ends, an optional UTF-8
-byte-order mark) without quote characters is read in bulk (:class:`_Bulk`): its
-bytes are scanned with numpy for the line ends, the data lines and the field
-boundaries; the numeric fields of the plain decimal form ``[+-]digits[.digits]``
-(at most 16 characters besides the sign, a mantissa up to 2**53) are converted
-without a per-line Python step (exactly: a mantissa of at most 2**53 divided by
-a power of ten up to 10**16 is one correctly rounded division, the value
-``float()`` gives), and text columns of such files are cut out of the bytes.
-The Python lines of such a file are made only when something asks for them.
+byte-order mark) without quote characters is read in bulk (:class:`_Bulk`): read
+once into a numpy array, scanned for the line ends and the data lines, then
+split into fields and converted a block of rows at a time, without a step per
+line in Python. Numbers of the plain form ``[+-]digits[.digits]`` (at most 16
+characters besides the sign, a mantissa up to 2**53) are converted exactly (a
+mantissa of at most 2**53 divided by a power of ten is one correctly rounded
+division: the value ``float()`` gives); a few other decimal literals (an
+exponent, a longer mantissa) by numpy's bytes-to-float cast, also correctly
+rounded. Text columns are cut out of the bytes. The Python lines of such a file
+are made only when something asks for them.
 Whenever the bulk path meets anything else (another byte, a quote, a lone CR,
-an exponent, NaN, a short row, an empty field, ...) it steps aside and the
-general path below runs on the whole table, so that the results and every
-message stay those of the general path.
+NaN, many long numbers, a short row, an empty field, ...) it steps aside and
+the general path below runs on the whole table (or column), so that the
+results and every message stay those of the general path.
+``tests/test_fast_readers.py`` compares the two paths.
 
 In general, files without quotes are split with ``str.split``; numeric columns
 are parsed by :func:`numpy.loadtxt` (C speed, also for quoted files), string
