@@ -20,11 +20,11 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from dgcalib_gui.core.stats import median_columns
 from dgcalib_gui.errors import InputError
+from dgcalib_gui.io import checks
 from dgcalib_gui.io import text_table as tt
 from dgcalib_gui.io.at_readers import read_at
-from dgcalib_gui.io import checks
-from dgcalib_gui.io.checks import _column_medians
 from dgcalib_gui.io.loader import match
 from dgcalib_gui.io.navigation_readers import read_navigation
 from dgcalib_gui.io.text_columns import check_unique_ids, id_keys
@@ -189,7 +189,8 @@ TRICKY = {
     "semicolon id blanks": "\n".join(r.replace(" ", " x y ;", 1).replace(" ", ";")
                                       for r in NAV_ROWS),
     "comma long and empty ids": "\n".join(
-        [",".join(["", *NAV_ROWS[0].split()[1:]]), ",".join(["ID_" + "9" * 30, *NAV_ROWS[1].split()[1:]]),
+        [",".join(["", *NAV_ROWS[0].split()[1:]]),
+         ",".join(["ID_" + "9" * 30, *NAV_ROWS[1].split()[1:]]),
          NAV_ROWS[2].replace(" ", ",")]),
     "comma ids of 16": "\n".join(r.replace("0001", "ABCDEFGHIJ0001", 1).replace(" ", ",")
                                   for r in NAV_ROWS),
@@ -436,7 +437,8 @@ def test_bulk_numbers_near_two_to_the_53() -> None:
 def test_numbers_as_loadtxt_reads_them() -> None:
     rng = np.random.default_rng(11)
     values = rng.normal(size=3000) * 10.0 ** rng.integers(-30, 30, 3000)
-    texts = [repr(float(v)) for v in values] + [f"{v:.17g}" for v in values] + [f"{v:.3e}" for v in values]
+    texts = ([repr(float(v)) for v in values] + [f"{v:.17g}" for v in values]
+             + [f"{v:.3e}" for v in values])
     expected = np.loadtxt(texts, ndmin=1)
     got = bulk_numbers(texts, tt._cast_numbers)
     assert got is not None and got.tobytes() == expected.tobytes()
@@ -572,7 +574,7 @@ def test_column_medians_are_numpys(n: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
     values = rng.normal(size=(n, 2)) * 10.0 ** rng.integers(-3, 3)
     values[rng.random(values.shape) < 0.3] = 1.25
-    assert _column_medians(values).tobytes() == np.median(values, axis=0).tobytes()
+    assert median_columns(values).tobytes() == np.median(values, axis=0).tobytes()
 
 
 @SETTINGS

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .rotations import slerp
+from .stats import median_columns
 
 #: A gap is a sample interval longer than this many median intervals.
 GAP_FACTOR = 5.0
@@ -80,7 +81,7 @@ def median_interval(times: np.ndarray) -> float:
     times = np.asarray(times, dtype=float)
     if times.shape[0] < 2:
         return float("nan")
-    return float(np.median(np.diff(times)))
+    return float(median_columns(np.diff(times)))
 
 
 def first_not_increasing(times: np.ndarray) -> int | None:

@@ -24,6 +24,7 @@ from statistics import NormalDist
 import numpy as np
 
 from . import parallel
+from .stats import median_columns
 
 MAD_TO_SIGMA = 1.482602218505602
 MIN_STRIP_SIZE = 3
@@ -234,7 +235,7 @@ def flag_outliers(
             break
         if iterations == 1:
             # robust start: MAD, untouched by the gross errors
-            scale = MAD_TO_SIGMA * np.median(np.abs(resid[pool]), axis=0)
+            scale = MAD_TO_SIGMA * median_columns(np.abs(resid[pool]))
         else:
             # efficient finish: RMS of the images kept, corrected for the truncation at t
             scale = np.sqrt(np.mean(resid[pool] ** 2, axis=0)) / truncation

@@ -1,11 +1,30 @@
-"""Small statistics without scipy: chi-square tail, normal quantiles."""
+"""Small statistics without scipy: chi-square tail, normal quantiles, a median."""
 
 from __future__ import annotations
 
 import math
 from statistics import NormalDist
 
+import numpy as np
+
 _NORMAL = NormalDist()
+
+
+def median_columns(values):
+    """``np.median(values, axis=0)`` of an (N, ...) array, N > 0, the way numpy computes it.
+
+    The middle order statistics from one ``np.partition`` and their mean, as
+    numpy's median does; without its NaN check, which imports ``numpy.ma``
+    (about 20 ms) on first use. Arrays with NaN go to ``np.median``.
+    """
+    values = np.asarray(values, dtype=float)
+    if not np.isfinite(values).all():
+        return np.median(values, axis=0)
+    n = values.shape[0]
+    half = n // 2
+    kth = [half - 1, half] if n % 2 == 0 else [half]
+    part = np.partition(values, kth, axis=0)
+    return np.mean(part[kth[0] : half + 1], axis=0)
 
 
 def normal_quantile(p: float) -> float:

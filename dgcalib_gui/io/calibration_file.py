@@ -252,9 +252,9 @@ class ImageRecords(Sequence):
 
             # the columns' text side by side on the cores (core/parallel.py)
             ids, strips, times, a0, a1, a2, p0, p1, p2 = parallel.run(
-                lambda: json_text.string_block(self.image_id[a:b]),
-                lambda: json_text.string_block(self.strip[a:b]),
-                lambda: json_text.float_block(self.time_s[a:b], "null"),
+                lambda s=slice(a, b): json_text.string_block(self.image_id[s]),
+                lambda s=slice(a, b): json_text.string_block(self.strip[s]),
+                lambda s=slice(a, b): json_text.float_block(self.time_s[s], "null"),
                 *(lambda col=col: json_text.float_block(col) for col in ang.T),
                 *(lambda col=col: json_text.float_block(col) for col in pc.T))
             blocks = [
@@ -268,8 +268,8 @@ class ImageRecords(Sequence):
             ]
             half = m // 2
             text = b"".join(parallel.run(
-                lambda: json_text.join_rows([blk[:half] for blk in blocks]),
-                lambda: json_text.join_rows([blk[half:] for blk in blocks])))
+                lambda blocks=blocks, h=half: json_text.join_rows([x[:h] for x in blocks]),
+                lambda blocks=blocks, h=half: json_text.join_rows([x[h:] for x in blocks])))
             yield text[:-2] if b == n else text  # no comma after the last record
         yield f"\n{i1}]".encode()
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.stats import median_columns
 from .at_readers import ATRecords
 from .navigation_readers import NavigationRecords
 from .project import Block
@@ -73,22 +74,6 @@ def _wrapped(values: np.ndarray, unit: str) -> np.ndarray:
 
 def _in_unit(rad: np.ndarray, unit: str) -> np.ndarray:
     return rad * (_FULL_TURN[unit] / _TWO_PI)
-
-
-def _column_medians(values: np.ndarray) -> np.ndarray:
-    """``np.median(values, axis=0)`` of an (N, K) array, N > 0, the way numpy computes it.
-
-    The middle order statistics from one ``np.partition`` and their mean, as
-    numpy's median does; without its NaN check, which imports ``numpy.ma``
-    (about 20 ms) on first use. Arrays with NaN go to ``np.median``.
-    """
-    if not np.isfinite(values).all():
-        return np.median(values, axis=0)
-    n = values.shape[0]
-    half = n // 2
-    kth = [half - 1, half] if n % 2 == 0 else [half]
-    part = np.partition(values, kth, axis=0)
-    return np.mean(part[kth[0] : half + 1], axis=0)
 
 
 def tilt_warnings(
@@ -225,7 +210,7 @@ def at_warnings(at: ATRecords, unit: str, key: str = "at.angle_unit") -> list[st
     )
     wrapped = _wrapped(opk_deg[:, :2], "deg")
     tilt = np.abs(wrapped)
-    if tilt.shape[0] and (_column_medians(tilt) < NADIR_MEDIAN_DEG).all():
+    if tilt.shape[0] and (median_columns(tilt) < NADIR_MEDIAN_DEG).all():
         out += tilt_warnings(
             at.path,
             opk_deg[:, :2],
