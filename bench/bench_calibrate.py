@@ -124,12 +124,28 @@ def ensure_block(n: int, cache: Path, seed: int = SEED, log=print, prefix: str =
     return project
 
 
+def child_env(cache: Path) -> dict[str, str]:
+    """The environment of the timed children: this checkout first on the path, and
+    bytecode cached as an installed program has it.
+
+    An install (pip) compiles the package's bytecode once; some environments (this
+    project's machine among them) set ``PYTHONDONTWRITEBYTECODE=1``, which would make
+    every run compile the package from source again (about 0.15 s). The children
+    write and reuse their bytecode under ``cache/pycache`` (``PYTHONPYCACHEPREFIX``);
+    the warm-up run writes it.
+    """
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env["PYTHONPYCACHEPREFIX"] = str(cache / "pycache")
+    return env
+
+
 def run_once(project: Path, output: Path) -> tuple[float, float, float]:
     """One fresh ``dgcalib calibrate``: wall time (s), CPU time (user + system, s) and
     peak RSS (MiB) of the child."""
     cmd = [sys.executable, "-m", "dgcalib_gui.cli", "calibrate", str(project), "-o", str(output)]
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    env = child_env(project.parent.parent)
     with tempfile.TemporaryFile() as err:
         t = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, env=env)
