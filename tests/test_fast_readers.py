@@ -373,8 +373,11 @@ FIELD = st.one_of(DECIMAL, EXPONENT, st.text("0123456789.+-eE_x/ ", min_size=1, 
 @example(["123456789012345.6", "0.0000000000000001", "1234567890123456"])
 @example(["1.5", "2.25", "-3.125"])  # one place for the dot
 def test_plain_numbers_are_float(texts: list[str]) -> None:
-    expected = plain_reference(texts)
-    got = bulk_numbers(texts, tt._plain_numbers)
+    assert_same_bits(bulk_numbers(texts, tt._plain_numbers), plain_reference(texts))
+
+
+def assert_same_bits(got, expected) -> None:
+    """The numbers are the reference's, bit for bit (or both refuse: None)."""
     if expected is None:
         assert got is None
     else:
@@ -387,12 +390,7 @@ def test_plain_numbers_are_float(texts: list[str]) -> None:
 @example(["0.12345678901234567890123", "12345678901234567890", "4.9406564584124654e-324"])
 @example(["588438.63250000002", "6553817.268100001", "-0.30290100000000003"])  # repr() floats
 def test_bulk_numbers_are_float(texts: list[str]) -> None:
-    expected = reference(texts)
-    got = bulk_numbers(texts)
-    if expected is None:
-        assert got is None
-    else:
-        assert got is not None and got.tobytes() == expected.tobytes()
+    assert_same_bits(bulk_numbers(texts), reference(texts))
 
 
 @SETTINGS
@@ -416,12 +414,7 @@ def test_bulk_numbers_refuse_what_they_do_not_take(texts: list[str]) -> None:
     texts = [t for t in texts if t.strip() == t and " " not in t and t]
     if not texts:
         return
-    expected = reference(texts)
-    got = bulk_numbers(texts)
-    if expected is None:
-        assert got is None
-    else:
-        assert got is not None and got.tobytes() == expected.tobytes()
+    assert_same_bits(bulk_numbers(texts), reference(texts))
 
 
 def test_bulk_numbers_near_two_to_the_53() -> None:
