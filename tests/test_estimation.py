@@ -248,3 +248,22 @@ def test_strips_from_list_reports_unknown_and_duplicates():
                                                                                   "01002"]}])
     assert order == ["a", "b"] and unknown == ["9"] and dup == ["01002"]
     assert labels[2] == "" and labels[0] == "a" and labels[3] == "b"
+
+
+def test_rows_block_by_block_equal_the_subset(monkeypatch):
+    """``rows`` (read in blocks) gives the estimate of the subset itself; the iterated
+    method starts at its fixed point, so one eq. (7) step confirms it."""
+    rng = np.random.default_rng(21)
+    n = 700
+    R_b = random_body(n, seed=21)
+    E = rot.xyz_to_matrix(*np.radians([0.2, -0.1, 0.4]))
+    R_c = R_b @ E @ rot.exp_so3(rng.normal(0, np.radians(0.01), (n, 3))) @ M_PAPER
+    group = rng.integers(0, 4, n)
+    rows = np.sort(rng.choice(n, 500, replace=False))
+    subset = bs.estimate(R_c[rows], R_b[rows], M_PAPER, group[rows], 4)
+    monkeypatch.setattr(bs, "_ROWS", 64)  # eight blocks
+    blocked = bs.estimate(R_c, R_b, M_PAPER, group, 4, rows=rows)
+    np.testing.assert_allclose(blocked.R, subset.R, atol=1e-15)
+    np.testing.assert_allclose(blocked.sigma_rad, subset.sigma_rad, rtol=1e-12)
+    assert blocked.n.tolist() == subset.n.tolist() == np.bincount(group[rows], minlength=4).tolist()
+    assert blocked.iterations == subset.iterations == 1
