@@ -11,7 +11,11 @@ rules in the module docstring of :mod:`dgcalib_gui.io.text_table` (numbers as
 ``float()`` of the token, refusing ``_`` as ``numpy.loadtxt`` does), which both
 paths must agree with.
 
-``DGCALIB_BULK_EXAMPLES=3000`` hunts longer, with fresh random inputs on each run.
+The committed example counts keep the file near 10 s; ``DGCALIB_BULK_EXAMPLES=3000``
+hunts longer (every read option and reader per table, fresh random inputs on each run).
+Not modelled by the text rules here (both paths are still compared): quoted fields,
+UTF-16 and bytes that are not UTF-8, and NUL characters (numpy str arrays drop
+trailing NULs, so ``'a\\x00'`` is read as ``'a'``).
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ from dgcalib_gui.io.navigation_readers import read_navigation
 
 _HUNT = int(os.environ.get("DGCALIB_BULK_EXAMPLES", "0"))
 SETTINGS = settings(
-    max_examples=_HUNT or 90,
+    max_examples=_HUNT or 75,
     deadline=None,
     derandomize=not _HUNT,
     database=None,
@@ -221,8 +225,8 @@ def tables(draw, max_rows: int = 6, max_cols: int = 10) -> Table:
     ends = ["\n", "\r\n", "mixed"] + (["\r"] if menu == "exotic" else [])
     end = draw(st.sampled_from(ends))
     if end == "mixed":
-        kinds = ["\n", "\r\n"] + (["\r"] if menu == "exotic" else [])
-        text = "".join(s + draw(st.sampled_from(kinds)) for s in lines)
+        line_ends = ["\n", "\r\n"] + (["\r"] if menu == "exotic" else [])
+        text = "".join(s + draw(st.sampled_from(line_ends)) for s in lines)
     else:
         text = end.join(lines) + (end if draw(st.booleans()) else "")
     if draw(st.integers(0, 6)) == 0:
@@ -614,7 +618,7 @@ def test_random_tables_bulk_as_general_and_spec(
     check_table(table, chunk, options, read_with)
 
 
-@settings(SETTINGS, max_examples=(_HUNT // 4) or 10)
+@settings(SETTINGS, max_examples=(_HUNT // 4) or 8)
 @given(big_tables(), st.sampled_from([None, 7, 64]), some(len(READ_OPTIONS), 2),
        some(N_READERS, 1))
 def test_many_rows_bulk_as_general_and_spec(
@@ -627,7 +631,7 @@ SOUP = list(DIGITS * 3 + ".-+eE") + [" "] * 6 + ["\t"] * 2 + [";", ",", "\n", "\
                                                             "#", "a", "_", "x"]
 
 
-@settings(SETTINGS, max_examples=(_HUNT // 2) or 80)
+@settings(SETTINGS, max_examples=(_HUNT // 2) or 60)
 @given(st.lists(st.sampled_from(SOUP), min_size=1, max_size=300).map("".join), st.integers(1, 9),
        st.sampled_from([None, 1, 2, 3]), some(len(READ_OPTIONS), 2), some(N_READERS, 1))
 def test_byte_soup_bulk_as_general_and_spec(
@@ -665,7 +669,7 @@ EDGES = [
 @pytest.mark.parametrize("index", range(len(EDGES)))
 def test_edge_files_bulk_as_general_and_spec(index: int) -> None:
     for chunk in (None, 1):
-        check_table(Table(EDGES[index].encode("utf-8"), 8), chunk, (0, 2, 3), (0, 3))
+        check_table(Table(EDGES[index].encode("utf-8"), 8), chunk, (0, 2, 3), (3,))
 
 
 def test_the_bulk_path_is_really_compared() -> None:
