@@ -13,7 +13,6 @@ from conftest import copy_sample
 from PySide6.QtCore import Qt
 
 from dgcalib_gui.core.calibration import calibrate
-from dgcalib_gui.gui.main_window import MainWindow
 from dgcalib_gui.gui.project_tree import ProjectTreeModel
 from dgcalib_gui.gui.settings_dialog import TERRAIN_MIN_M, SettingsDialog
 from dgcalib_gui.io.loader import load_project_data
@@ -31,22 +30,6 @@ pytestmark = [pytest.mark.usefixtures("private_qsettings"),
 @pytest.fixture
 def project_path(tmp_path) -> Path:
     return copy_sample(tmp_path, "oeepe_c1_two_heights")
-
-
-@pytest.fixture
-def window(qtbot, monkeypatch) -> MainWindow:
-    errors: list = []
-    monkeypatch.setattr(MainWindow, "show_error",
-                        classmethod(lambda cls, p, title, text, details="": errors.append(text)))
-    monkeypatch.setattr(MainWindow, "ask_save_changes", classmethod(lambda cls, p: "discard"))
-    w = MainWindow()
-    w.errors = errors
-    qtbot.addWidget(w)
-    w.resize(1400, 900)
-    w.show()
-    qtbot.waitExposed(w)
-    yield w
-    w.runner.abandon()
 
 
 def open_and_run(qtbot, window, path):
