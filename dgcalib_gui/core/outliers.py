@@ -18,26 +18,78 @@ until the flags no longer change.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from statistics import NormalDist
 
 import numpy as np
 
 from . import parallel
-from .stats import median_columns
+from .stats import inverse_log_erf, inverse_log_erfc, log_normal_two_sided_tail, median_columns
 
 MAD_TO_SIGMA = 1.482602218505602
 MIN_STRIP_SIZE = 3
 
 
 def sidak_threshold(k: float, m: int) -> float:
-    """Per-value threshold so that ``m`` tests together false-alarm like one k-sigma test."""
-    if m <= 1:
-        return float(k)
-    nd = NormalDist()
-    alpha_one = 2.0 * (1.0 - nd.cdf(k))
-    alpha_each = 1.0 - (1.0 - alpha_one) ** (1.0 / m)
-    return float(nd.inv_cdf(1.0 - alpha_each / 2.0))
+    """Per-value threshold so that ``m`` tests together false-alarm like one k-sigma test.
+
+    ``t`` with ``P(|z| < t)^m = P(|z| < k)``: the tails in log space
+    (:func:`.stats.log_normal_two_sided_tail`), so any positive finite ``k`` works
+    (``t^2 ~ k^2 + 2 ln m - 2 ln(t / k)`` for large ``k``); ``t >= k``, increasing in
+    ``k``. ``k = 3, m = 6`` gives ``t = 3.5086``.
+
+    Raises
+    ------
+    ValueError
+        ``k`` not a positive finite number, or ``m`` below 1.
+    """
+    try:
+        kf = float(k) if isinstance(k, (int, float, np.floating, np.integer)) else math.nan
+    except OverflowError:  # an integer beyond float range
+        kf = math.nan
+    if isinstance(k, bool) or not (math.isfinite(kf) and kf > 0.0):
+        raise ValueError(f"outlier threshold k must be a positive finite number, got {k!r}")
+    if int(m) < 1:
+        raise ValueError(f"number of tested values must be at least 1, got {m!r}")
+    m = int(m)
+    if m == 1:
+        return kf
+    log_tail = log_normal_two_sided_tail(kf)       # log P(|z| > k)
+    if log_tail < -700.0:
+        # P(|z| > t) = 1 - (1 - q)^(1/m) = (q / m) (1 + O(q)), q < 1e-304
+        t = inverse_log_erfc(log_tail - math.log(m))
+    else:
+        q = math.exp(log_tail)
+        # log P(|z| < k), accurate whether the tail or the centre is small
+        log_centre = math.log1p(-q) if q < 0.5 else math.log(math.erf(kf / math.sqrt(2.0)))
+        log_centre_each = log_centre / m
+        tail_each = -math.expm1(log_centre_each)
+        t = (inverse_log_erfc(math.log(tail_each)) if tail_each < 0.5
+             else inverse_log_erf(log_centre_each))
+    return max(math.sqrt(2.0) * t, kf)  # t >= k exactly; rounding could give an ulp less
+
+
+def truncated_normal_std(t: float) -> float:
+    """Standard deviation of a standard normal variable truncated to ``|z| < t``.
+
+    ``sqrt(1 - 2 t phi(t) / erf(t / sqrt 2))``; below ``t = 1`` (where that difference
+    cancels) the series ``t^2 N / D`` with ``N = sum (-1)^n (t^2/2)^n / (n! (2n+3))``,
+    ``D = sum (-1)^n (t^2/2)^n / (n! (2n+1))`` (the moments of ``exp(-z^2/2)`` on
+    ``[0, t]``); ``t / sqrt 3`` for tiny ``t``, 1 for large ``t``.
+    """
+    t = float(t)
+    if t >= 1.0:  # (the expression of the earlier versions, for the same bytes)
+        nd = NormalDist()
+        return math.sqrt(max(1.0 - 2.0 * t * nd.pdf(t) / (2.0 * nd.cdf(t) - 1.0), 0.0))
+    u = 0.5 * t * t
+    num = den = 0.0
+    term = 1.0
+    for n in range(30):
+        num += term / (2 * n + 3)
+        den += term / (2 * n + 1)
+        term *= -u / (n + 1)
+    return t * math.sqrt(num / den)
 
 
 def group_median(values: np.ndarray, group: np.ndarray, mask: np.ndarray, n_groups: int):
@@ -219,10 +271,7 @@ def flag_outliers(
     flagged = np.zeros(n, dtype=bool)
     normalised = np.full((n, m), np.nan)
     scale = np.full(m, np.nan)
-    # std of a normal variable truncated at +-t, over sigma
-    nd = NormalDist()
-    t = threshold
-    truncation = np.sqrt(1.0 - 2.0 * t * nd.pdf(t) / (2.0 * nd.cdf(t) - 1.0))
+    truncation = truncated_normal_std(threshold)  # of a normal truncated at +-t, over sigma
     iterations = 0
     last = None
     order = sorted_order(values, group, n_groups)  # once: each pass takes a subset
