@@ -21,7 +21,7 @@ pytestmark = [pytest.mark.usefixtures("private_qsettings"),
 
 def test_settings_dialog_reads_and_writes_the_project(qtbot, project_path):
     project = Project.load(project_path)
-    project.data["my_note"] = "kept"
+    project.data["notes"] = "kept"
     dialog = SettingsDialog(project)
     qtbot.addWidget(dialog)
     assert dialog.k.value() == 3.0
@@ -38,11 +38,11 @@ def test_settings_dialog_reads_and_writes_the_project(qtbot, project_path):
     assert dialog.validate() is None
     changed = dialog.apply()
     assert {"outliers", "method", "mounting"} <= changed
-    assert not changed & {"at", "navigation", "crs", "my_note"}
+    assert not changed & {"at", "navigation", "crs", "notes"}
     settings = project.settings()
     assert settings.k == 2.5 and settings.method == "paper-linear"
     np.testing.assert_array_equal(settings.mounting, MOUNTING_PRESETS[drone])
-    assert project.data["my_note"] == "kept"
+    assert project.data["notes"] == "kept"
 
 
 def test_settings_dialog_refuses_a_matrix_that_is_not_a_rotation(qtbot, project_path):

@@ -7,7 +7,7 @@
   are not reported;
 - missing input files: the project opens with them marked and relocatable;
 - a failing save keeps the old file, says so, and keeps the recovery copy;
-- unknown keys survive a GUI round trip.
+- notes survive a GUI round trip; a project with an unknown key is refused, naming it.
 """
 
 from __future__ import annotations
@@ -340,18 +340,25 @@ def test_relocate_dialog_lists_the_files_and_picks(qtbot, project_path, monkeypa
 # ----------------------------------------------------------------- project file safety
 
 
-def test_gui_round_trip_keeps_unknown_keys(qtbot, window, project_path):
+def test_gui_round_trip_keeps_notes(qtbot, window, project_path):
     d = json.loads(project_path.read_text())
-    d["x_future"] = {"nested": [1, 2, {"k": "v"}]}
-    d["at"]["x_note"] = "kept"
+    d["notes"] = "flown 2001-05-04; see the log book"
     project_path.write_text(json.dumps(d, indent=2))
     open_and_run(qtbot, window, project_path)
     uncheck_strip(qtbot, window)
-    assert read_recovery(project_path).data["x_future"] == d["x_future"]
+    assert read_recovery(project_path).data["notes"] == d["notes"]
     assert window.save()
     saved = json.loads(project_path.read_text())
-    assert saved["x_future"] == d["x_future"] and saved["at"]["x_note"] == "kept"
+    assert saved["notes"] == d["notes"]
     assert saved["strips"]["disabled"] == ["1"]
+
+
+def test_gui_refuses_an_unknown_key_naming_it(qtbot, window, dialogs, project_path):
+    d = json.loads(project_path.read_text())
+    d["lever_arm"] = {"camera": [0.1, 0.0, 0.2]}
+    project_path.write_text(json.dumps(d, indent=2))
+    assert not window.open_project(project_path)
+    assert "lever_arm.camera: unknown key; did you mean camera_m?" in dialogs["errors"][-1][1]
 
 
 def test_project_files_are_json_only(qtbot, window, dialogs, tmp_path):

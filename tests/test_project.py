@@ -1,4 +1,4 @@
-"""The project file: defaults, validation, unknown keys, atomic save."""
+"""The project file: defaults, validation, notes, atomic save (every key: test_schema.py)."""
 
 import json
 import os
@@ -52,7 +52,7 @@ def test_defaults(tmp_path):
     ({"method": "magic"}, "method: 'magic' is not one of iterated, paper-linear"),
     ({"outliers": {"k": -1}}, "outliers.k: expected a positive number"),
     ({"strips": {"mode": "column"}}, "strips.column: mode 'column' needs the column"),
-    ({"lever_arm": {"camera_m": [0, 0]}}, "lever_arm.camera_m: expected three numbers"),
+    ({"lever_arm": {"camera_m": [0, 0]}}, "lever_arm.camera_m: expected a list of 3 numbers"),
 ])
 def test_refused_with_a_clear_line(tmp_path, changes, message):
     p = make(tmp_path, **changes)
@@ -70,8 +70,8 @@ def test_json_syntax_error_has_line_and_column(tmp_path):
     assert err.value.line == 4 and str(err.value).startswith(f"{p}:4:")
 
 
-def test_unknown_keys_survive_and_save_is_atomic(tmp_path):
-    d = dict(MINIMAL, future_key={"x": [1, 2]}, at={"path": "at.txt", "vendor_note": "hi"})
+def test_notes_survive_and_save_is_atomic(tmp_path):
+    d = dict(MINIMAL, notes="flown 2001-05-04\nsee the log book")
     p = tmp_path / "p.dgcal"
     p.write_text(json.dumps(d))
     project = Project.load(p)
@@ -79,7 +79,8 @@ def test_unknown_keys_survive_and_save_is_atomic(tmp_path):
     project.set_image_override("00012", "exclude")
     project.save()
     back = json.loads(p.read_text())
-    assert back["future_key"] == {"x": [1, 2]} and back["at"]["vendor_note"] == "hi"
+    assert back["notes"] == "flown 2001-05-04\nsee the log book"
+    Project.load(p)  # what was saved is valid
     assert back["strips"]["disabled"] == ["3"] and back["images"]["exclude"] == ["00012"]
     assert sorted(os.listdir(tmp_path)) == ["p.dgcal"]  # no temporary file left
     project.set_image_override("00012", "include")

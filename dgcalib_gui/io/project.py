@@ -1,7 +1,8 @@
 """The project file (``*.dgcal``, JSON): load, validate, edit, save atomically.
 
-The raw JSON dictionary is kept as it was read, so keys this version does not
-know survive a load and save. Defaults are applied when the settings are read
+Every key is known (:mod:`.schema`): an unknown key is refused, naming the
+nearest known one; free text goes into ``notes``. The raw JSON dictionary is
+kept as it was read, and defaults are applied when the settings are read
 (:meth:`Project.settings`), not written into the file.
 """
 
@@ -15,41 +16,28 @@ from typing import Any
 
 import numpy as np
 
-from ..core.boresight import M_PAPER, METHODS
-from ..core.calibration import STRIP_MODES, CalibrationSettings, StripSettings
+from ..core.calibration import CalibrationSettings, StripSettings
 from ..core.frames import parse_crs
-from ..core.geometry import FRAMES, FrameSettings
+from ..core.geometry import FrameSettings
 from ..core.rotations import is_rotation
-from ..core.system import SHIFT_MODELS, SystemSettings
+from ..core.system import SystemSettings
 from ..errors import InputError
+from . import schema
 from .atomic import atomic_write_text
 
 FORMAT_VERSION = 1
 PROJECT_SUFFIX = ".dgcal"
-AT_FORMATS = ("opk", "metashape-opk", "pix4d")
-NAV_FORMATS = ("text", "sbet", "trajectory-text")
+AT_FORMATS = schema.project_schema().keys["at"].node.keys["format"].node.values
+NAV_FORMATS = schema.NAVIGATION_FORMATS
 #: Navigation formats that are trajectories sampled in time, read with an events file.
 TRAJECTORY_FORMATS = ("sbet", "trajectory-text")
-TIME_SYSTEMS = ("gps-sow", "gps-sod", "utc-sod")
+TIME_SYSTEMS = schema.TIME_SYSTEMS
 #: The CRS of an SBET trajectory when navigation.crs is not given.
 SBET_DEFAULT_CRS = "EPSG:4979"
 ANGLE_UNITS = ("deg", "gon", "rad")
 
-DEFAULTS: dict[str, Any] = {
-    "at": {"format": "opk", "frame": "grid", "angle_unit": "deg", "ltp_origin": None,
-           "columns": None},
-    "navigation": {"format": "text", "crs": None, "angle_unit": "deg", "columns": None,
-                   "events": None, "time_offset_s": 0.0, "time_system": None},
-    "mounting": M_PAPER.tolist(),
-    "lever_arm": {"gnss_antenna_m": [0.0, 0.0, 0.0], "camera_m": [0.0, 0.0, 0.0]},
-    "strips": {"mode": "auto", "max_gap_s": 30.0, "max_turn_deg": 30.0, "disabled": [],
-               "column": None, "list": []},
-    "images": {"exclude": [], "include": []},
-    "outliers": {"k": 3.0},
-    "method": "iterated",
-    "camera": {"focal_length_mm": None},
-    "system": {"shift": "strip", "lever_arm": False, "dc": False, "boresight_drift": True},
-}
+#: The default of every key (sections as dicts), from the schema.
+DEFAULTS: dict[str, Any] = schema.defaults(schema.project_schema())
 #: The block id of a single-block project (the ``at``/``navigation`` shorthand).
 SINGLE_BLOCK_ID = "1"
 
@@ -141,12 +129,7 @@ class Project:
 
     @classmethod
     def from_json(cls, text: str, path: str | os.PathLike | None = None) -> Project:
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(path, f"not valid JSON: {exc.msg}", exc.lineno, exc.colno) from None
-        except RecursionError:
-            raise InputError(path, "not valid JSON: nested too deeply") from None
+        data = strict_json(text, path)
         project = cls(data, path)
         project.validate()
         return project
@@ -188,39 +171,53 @@ class Project:
         return InputError(self.path, message)
 
     def validate(self) -> None:
-        """Check the dictionary; raise :class:`InputError` naming the key at fault."""
+        """Check the dictionary; raise :class:`InputError` naming the key at fault.
+
+        Every key and value against the schema (:mod:`.schema`), then the rules
+        that join several keys.
+        """
         d = self.data
         if not isinstance(d, dict):
             raise self._fail("a project file must hold a JSON object")
         version = d.get("dgcalib_project")
         if version is None:
+            if "dgcalib_calibration" in d:
+                raise self._fail("this is a dgcalib calibration file, not a project file")
+            typo = next((k for k in d if schema.nearest(k, ["dgcalib_project"])), None)
+            if typo is not None:
+                raise self._fail(f"{typo}: unknown key; did you mean dgcalib_project?")
             raise self._fail("not a dgcalib project: key 'dgcalib_project' is missing")
         if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-            raise self._fail(f"dgcalib_project: {version!r} is not a format version")
+            raise self._fail(f"dgcalib_project: {schema.shown(version)} is not a format "
+                             "version (an integer, 1)")
         if version > FORMAT_VERSION:
             raise self._fail(f"project format version {version} is newer than this "
                              f"software reads (up to {FORMAT_VERSION}); update dgcalib")
-        crs_text = d.get("crs")
-        if not isinstance(crs_text, str) or not crs_text.strip():
-            raise self._fail("crs: missing (e.g. \"EPSG:32632\")")
-        crs = self._crs(crs_text, "crs")
+        schema.check(schema.project_schema(), d, self._fail)
+        crs = self._crs(d["crs"], "crs")
         blocks_raw = d.get("blocks")
         if blocks_raw is not None:
-            if not (isinstance(blocks_raw, list) and blocks_raw
-                    and all(isinstance(b, dict) for b in blocks_raw)):
-                raise self._fail("blocks: expected a list of {\"id\", \"at\", "
-                                 "\"navigation\"} objects")
-            ids = [b.get("id") for b in blocks_raw]
+            if not blocks_raw:
+                raise self._fail("blocks: expected at least one block (or leave the key out "
+                                 "and give at and navigation)")
+            for key in ("at", "navigation", "terrain_height_m"):
+                if key in d:
+                    raise self._fail(f"{key}: not used when blocks is given; move it into "
+                                     "each block (blocks[].{key})")
+            ids = [b["id"] for b in blocks_raw]
             for i, bid in enumerate(ids):
-                if not isinstance(bid, str) or not bid or "/" in bid:
-                    raise self._fail(f"blocks[{i}].id: expected a name without '/', "
-                                     f"got {bid!r}")
+                if "/" in bid:
+                    raise self._fail(f"blocks[{i}].id: {bid!r}: a block id cannot hold '/'")
             dup = sorted({b for b in ids if ids.count(b) > 1})
             if dup:
                 raise self._fail("blocks: duplicate block id(s): " + ", ".join(dup))
+        else:
+            for key in ("at", "navigation"):
+                if key not in d:
+                    raise self._fail(f"{key}: missing section (or give blocks[])")
         blocks = self.blocks
         for block in blocks:
-            self._validate_block(block, crs, crs_text)
+            self._validate_block(block, crs, d["crs"])
         first = blocks[0].at
         for block in blocks[1:]:
             at = block.at
@@ -228,128 +225,98 @@ class Project:
                 raise self._fail(f"{block.prefix}at.frame: every block must use the same AT "
                                  f"frame and origin ({first['frame']} "
                                  f"{first['ltp_origin'] or ''})".rstrip() + ")")
-        camera = _section(d, "camera")
-        c = camera.get("focal_length_mm")
-        if c is not None and (not _is_number(c) or c <= 0):
-            raise self._fail(f"camera.focal_length_mm: expected a positive number, got {c!r}")
-        system = self._merged("system")
-        self._choice("system.shift", system["shift"], SHIFT_MODELS)
-        for key in ("lever_arm", "dc", "boresight_drift"):
-            if not isinstance(system[key], bool):
-                raise self._fail(f"system.{key}: expected true or false, got {system[key]!r}")
-        mounting = self._matrix("mounting", d.get("mounting", DEFAULTS["mounting"]))
+        mounting = np.array(d.get("mounting", DEFAULTS["mounting"]), dtype=float)
         if not is_rotation(mounting, tol=1e-6):
             raise self._fail("mounting: not a rotation (rows must be orthonormal with "
                              f"determinant +1): {mounting.tolist()}")
-        lever = _section(d, "lever_arm")
-        for key in ("gnss_antenna_m", "camera_m"):
-            v = lever.get(key, [0.0, 0.0, 0.0])
-            if not (isinstance(v, list) and len(v) == 3 and all(_is_number(x) for x in v)):
-                raise self._fail(f"lever_arm.{key}: expected three numbers in metres, got {v!r}")
+        self._validate_strips_and_images()
+
+    def _validate_strips_and_images(self) -> None:
         strips = self.strips
-        self._choice("strips.mode", strips["mode"], STRIP_MODES)
-        for key in ("max_gap_s", "max_turn_deg"):
-            if not _is_number(strips[key]) or strips[key] <= 0:
-                raise self._fail(f"strips.{key}: expected a positive number, got "
-                                 f"{strips[key]!r}")
-        if strips["mode"] == "column" and strips["column"] is None:
+        raw = _section(self.data, "strips")
+        mode = strips["mode"]
+        if mode == "column" and strips["column"] is None:
             raise self._fail("strips.column: mode 'column' needs the column (header name "
                              "or 0-based index) of the strip in the navigation file")
-        if strips["mode"] == "explicit":
-            lst = strips["list"]
-            if not (isinstance(lst, list) and lst and all(
-                    isinstance(s, dict) and "id" in s and isinstance(s.get("images"), list)
-                    for s in lst)):
+        if mode != "column" and raw.get("column") is not None:
+            raise self._fail(f"strips.column: only used with mode 'column' (mode is "
+                             f"'{mode}')")
+        if mode == "explicit":
+            if not strips["list"]:
                 raise self._fail("strips.list: mode 'explicit' needs a list of "
                                  "{\"id\": ..., \"images\": [...]} objects")
-        if not isinstance(strips["disabled"], list):
-            raise self._fail("strips.disabled: expected a list of strip ids")
+        elif raw.get("list"):
+            raise self._fail(f"strips.list: only used with mode 'explicit' (mode is "
+                             f"'{mode}')")
+        seen: dict[str, int] = {}
+        owner: dict[str, str] = {}
+        for i, entry in enumerate(strips["list"]):
+            sid = entry["id"]
+            if sid in seen:
+                raise self._fail(f"strips.list[{i}].id: strip {sid!r} is listed twice "
+                                 f"(also strips.list[{seen[sid]}]); give each strip once")
+            seen[sid] = i
+            for j, image in enumerate(entry["images"]):
+                if image in owner:
+                    where = ("twice in this strip" if owner[image] == sid
+                             else f"also in strip {owner[image]!r}")
+                    raise self._fail(f"strips.list[{i}].images[{j}]: image {image!r} is "
+                                     f"{where}; an image belongs to one strip")
+                owner[image] = sid
+        both = sorted(set(strips["disabled"]) & set(strips["include"]))
+        if both:
+            raise self._fail(f"strips.include: strip(s) {', '.join(both)} also in "
+                             "strips.disabled; a strip is either left out or forced in")
         images = self.images
-        for key in ("exclude", "include"):
-            if not isinstance(images[key], list):
-                raise self._fail(f"images.{key}: expected a list of image ids")
-        k = _section(d, "outliers").get("k", DEFAULTS["outliers"]["k"])
-        if not _is_number(k) or not k > 0:
-            raise self._fail(f"outliers.k: expected a positive number, got {k!r}")
-        self._choice("method", d.get("method", DEFAULTS["method"]), METHODS)
+        both = sorted(set(images["exclude"]) & set(images["include"]))
+        if both:
+            raise self._fail(f"images.include: image(s) {', '.join(both[:10])} also in "
+                             "images.exclude; an image is either forced out or forced in")
 
     def _validate_block(self, block: Block, crs, crs_text: str) -> None:
-        """Check one block's AT and navigation sections."""
+        """The rules of one block's AT and navigation sections that join several keys."""
         pre = block.prefix
-        for name in ("at", "navigation"):
-            section = block.raw.get(name)
-            if not isinstance(section, dict):
-                raise self._fail(f"{pre}{name}: missing section")
-            if not isinstance(section.get("path"), str) or not section["path"]:
-                raise self._fail(f"{pre}{name}.path: missing")
-        th = block.raw.get("terrain_height_m")
-        if th is not None and not _is_number(th):
-            raise self._fail(f"{pre}terrain_height_m: expected a number in metres, got {th!r}")
         at = block.at
-        self._choice(f"{pre}at.format", at["format"], AT_FORMATS)
-        self._choice(f"{pre}at.frame", at["frame"], FRAMES)
-        self._choice(f"{pre}at.angle_unit", at["angle_unit"], ANGLE_UNITS)
         nav = block.navigation
-        self._choice(f"{pre}navigation.format", nav["format"], NAV_FORMATS)
-        self._choice(f"{pre}navigation.angle_unit", nav["angle_unit"], ANGLE_UNITS)
         nav_crs = self._crs(nav["crs"], f"{pre}navigation.crs")
         if not (nav_crs.is_geographic or nav_crs.is_projected):
             raise self._fail(f"{pre}navigation.crs: {nav['crs']} is neither geographic nor "
                              "projected")
-        self._validate_trajectory(nav, nav_crs, pre)
-        for name, section in (("at", at), ("navigation", nav)):
-            cols = section["columns"]
-            if cols is not None and not (
-                isinstance(cols, dict)
-                and all(isinstance(v, (str, int)) and not isinstance(v, bool)
-                        for v in cols.values())
-            ):
-                raise self._fail(f"{pre}{name}.columns: must map roles to header names or "
-                                 "0-based column numbers")
+        self._validate_trajectory(block, nav, nav_crs, pre)
         if at["frame"] == "grid" and not crs.is_projected:
             raise self._fail(f"crs: frame 'grid' needs a projected CRS; {crs_text} is "
                              f"{'geographic' if crs.is_geographic else 'not projected'}")
-        if at["frame"] == "ltp":
-            origin = at["ltp_origin"]
-            if origin is None:
-                raise self._fail(f"{pre}at.ltp_origin: frame 'ltp' needs an origin "
-                                 "[latitude_deg, longitude_deg, height_m]")
-            if not (isinstance(origin, list) and len(origin) in (2, 3)
-                    and all(_is_number(v) for v in origin)
-                    and abs(origin[0]) <= 90 and abs(origin[1]) <= 360):
-                raise self._fail(f"{pre}at.ltp_origin: expected [latitude_deg, "
-                                 f"longitude_deg, height_m], got {origin!r}")
+        if at["frame"] == "ltp" and at["ltp_origin"] is None:
+            raise self._fail(f"{pre}at.ltp_origin: frame 'ltp' needs an origin "
+                             "[latitude_deg, longitude_deg, height_m]")
 
-    def _validate_trajectory(self, nav: dict, nav_crs, pre: str = "") -> None:
+    def _validate_trajectory(self, block: Block, nav: dict, nav_crs, pre: str = "") -> None:
         """The keys of trajectory navigation (``sbet``, ``trajectory-text``)."""
         fmt = nav["format"]
-        events = nav["events"]
+        raw = block.raw["navigation"]
         if fmt in TRAJECTORY_FORMATS:
-            if not isinstance(events, str) or not events.strip():
+            if nav["events"] is None:
                 raise self._fail(f"{pre}navigation.events: format '{fmt}' needs the exposure "
                                  "events file (rows 'image_id time')")
-        elif events is not None:
-            raise self._fail(f"{pre}navigation.events: only used with format 'sbet' or "
-                             f"'trajectory-text', not '{fmt}'")
+        else:
+            for key in ("events", "time_system"):
+                if raw.get(key) is not None:
+                    raise self._fail(f"{pre}navigation.{key}: only used with format 'sbet' "
+                                     f"or 'trajectory-text', not '{fmt}'")
+            if raw.get("time_offset_s", 0) != 0:
+                raise self._fail(f"{pre}navigation.time_offset_s: only used with format "
+                                 f"'sbet' or 'trajectory-text' (events), not '{fmt}'; per-"
+                                 "image navigation is not interpolated in time")
         if fmt == "sbet":
             if not nav_crs.is_geographic:
                 raise self._fail(f"{pre}navigation.crs: an SBET gives latitude and longitude; "
                                  f"use a geographic CRS such as {SBET_DEFAULT_CRS}, not "
                                  f"{nav['crs']}")
-            if nav["columns"] is not None:
-                raise self._fail(f"{pre}navigation.columns: not used with format 'sbet' "
-                                 "(the record layout is fixed)")
-        offset = nav["time_offset_s"]
-        if not _is_number(offset):
-            raise self._fail(f"{pre}navigation.time_offset_s: expected a number of seconds, "
-                             f"got {offset!r}")
-        system = nav["time_system"]
-        if system is not None:
-            self._choice(f"{pre}navigation.time_system", system, TIME_SYSTEMS)
-
-    def _choice(self, key: str, value: Any, allowed: tuple[str, ...]) -> None:
-        if value not in allowed:
-            raise self._fail(f"{key}: {value!r} is not one of {', '.join(allowed)}")
+            for key, why in (("columns", "the record layout is fixed"),
+                             ("angle_unit", "its angles are radians")):
+                if raw.get(key) is not None:
+                    raise self._fail(f"{pre}navigation.{key}: not used with format 'sbet' "
+                                     f"({why})")
 
     def _crs(self, text: Any, key: str):
         if not isinstance(text, str):
@@ -357,16 +324,7 @@ class Project:
         try:
             return parse_crs(text)
         except Exception:  # pyproj.exceptions.CRSError and friends
-            raise self._fail(f"{key}: unknown CRS {text!r}") from None
-
-    def _matrix(self, key: str, value: Any) -> np.ndarray:
-        try:
-            m = np.array(value, dtype=float)
-        except (TypeError, ValueError):
-            raise self._fail(f"{key}: expected a 3x3 matrix of numbers") from None
-        if m.shape != (3, 3):
-            raise self._fail(f"{key}: expected a 3x3 matrix, got shape {m.shape}")
-        return m
+            raise self._fail(f"{key}: unknown CRS {schema.shown(text)}") from None
 
     # ---- reading settings with defaults ------------------------------------
     def _merged(self, name: str) -> dict:
@@ -517,3 +475,35 @@ class Project:
 
 def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number (write null for an unknown value)")
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"key {key!r} is given twice in one object (JSON would keep only "
+                             "the last)")
+        out[key] = value
+    return out
+
+
+def strict_json(text: str, path: str | os.PathLike | None = None) -> Any:
+    """Parse JSON as the standard says: no NaN or Infinity, no key given twice.
+
+    Raises :class:`InputError` (with the line and column of a syntax error).
+    """
+    try:
+        return json.loads(text, parse_constant=_no_constant, object_pairs_hook=_unique_keys)
+    except json.JSONDecodeError as exc:
+        raise InputError(path, f"not valid JSON: {exc.msg}", exc.lineno, exc.colno) from None
+    except RecursionError:
+        raise InputError(path, "not valid JSON: nested too deeply") from None
+    except ValueError as exc:  # the hooks above, or an integer of over 4300 digits
+        text = str(exc)
+        if "integer string conversion" in text:
+            text = "a number of more than 4300 digits"
+        raise InputError(path, f"not valid JSON: {text}") from None
