@@ -13,6 +13,66 @@ from pathlib import Path
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_INPUT = 2
+#: ``calibrate --strict``: the calibration was written but something was warned about.
+EXIT_WARNINGS = 3
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def positive(text: str) -> float:
+    """argparse type: a positive finite number."""
+    value = _finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
+    return value
+
+
+def probability(text: str) -> float:
+    """argparse type: a number strictly between 0 and 1."""
+    value = _finite(text)
+    if not 0 < value < 1:
+        raise argparse.ArgumentTypeError(f"expected a level between 0 and 1 (e.g. 0.01), "
+                                         f"got {text}")
+    return value
+
+
+def finite(text: str) -> float:
+    """argparse type: a finite number."""
+    return _finite(text)
+
+
+class Counted(argparse.Action):
+    """Several numbers after one flag, in one of the allowed counts."""
+
+    def __init__(self, *args, counts: tuple[int, ...] = (1,), what: str = "", **kwargs):
+        self.counts, self.what = counts, what
+        super().__init__(*args, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if len(values) not in self.counts:
+            raise argparse.ArgumentError(self, f"expected {self.what}, got {len(values)} "
+                                         "values")
+        setattr(namespace, self.dest, values)
+
+
+class LtpOrigin(argparse.Action):
+    """``LAT LON H`` of a tangent-plane origin, on the ellipsoid."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        for name, v, lo, hi in zip(("LAT", "LON", "H"), values, (-90.0, -180.0, -11000.0),
+                                   (90.0, 360.0, 100000.0)):
+            if not lo <= v <= hi:
+                raise argparse.ArgumentError(self, f"{name} {v:g} is not on the ellipsoid "
+                                             f"(expected {lo:g} .. {hi:g})")
+        setattr(namespace, self.dest, values)
 
 
 def _progress_bar():
@@ -60,6 +120,10 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         print(f"warning: {w}")
     print("\n".join(summary_lines(result, unmatched)))
     print(f"written: {out}")
+    n_warnings = len(data.report.warnings) + len(result.warnings)
+    if args.strict and n_warnings:
+        print(f"strict: {n_warnings} warning(s)", file=sys.stderr)
+        return EXIT_WARNINGS
     return EXIT_OK
 
 
@@ -211,7 +275,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--exclude-strip", action="append", default=[], metavar="ID",
                    help="leave a strip out of the block estimate (repeatable)")
     p.add_argument("--method", choices=("paper-linear", "iterated"))
-    p.add_argument("--k", type=float, help="outlier threshold in sigmas (default 3)")
+    p.add_argument("--k", type=positive, help="outlier threshold in sigmas, any positive "
+                   "number (default: the project's outliers.k, else 3)")
+    p.add_argument("--strict", action="store_true",
+                   help="exit 3 (after writing the calibration file) when there is any "
+                   "warning, for pipelines")
     p.set_defaults(func=cmd_calibrate)
     p = sub.add_parser("info", help="what the project reads: images, matches, strips, frame")
     p.add_argument("project")
@@ -236,15 +304,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frame", choices=("grid", "ltp"), default="grid",
                    help="grid: the project CRS with meridian convergence (default); "
                    "ltp: the tangent plane at the project's at.ltp_origin")
-    p.add_argument("--ltp-origin", type=float, nargs=3, metavar=("LAT", "LON", "H"),
+    p.add_argument("--ltp-origin", type=finite, nargs=3, metavar=("LAT", "LON", "H"),
+                   action=LtpOrigin,
                    help="tangent-plane origin (degrees, m) instead of the project's")
     p.add_argument("--apply-shifts", action="store_true",
                    help="subtract the calibration's GNSS shifts (model all/block/strip) where "
                    "they apply")
-    p.add_argument("--sigma-position-m", type=float, nargs="+", metavar="S",
+    p.add_argument("--sigma-position-m", type=positive, nargs="+", metavar="S",
+                   action=Counted, counts=(1, 2, 3), what="1, 2 or 3 sigmas",
                    help="navigation position sigma: one value, plan and height, or E N U "
                    "(default: project navigation.sigma_position_m, else 0.05 0.05 0.10)")
-    p.add_argument("--sigma-attitude-deg", type=float, nargs="+", metavar="S",
+    p.add_argument("--sigma-attitude-deg", type=positive, nargs="+", metavar="S",
+                   action=Counted, counts=(1, 3), what="1 or 3 sigmas",
                    help="roll, pitch, heading sigma: one value or three (default: project "
                    "navigation.sigma_attitude_deg, else 0.005 0.005 0.008)")
     p.add_argument("--angle-unit", choices=("deg", "gon", "rad"), default="deg",
@@ -261,9 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "significance tests")
     p.add_argument("a", help="calibration file A (the reference, e.g. last year's)")
     p.add_argument("b", help="calibration file B")
-    p.add_argument("--alpha", type=float, default=0.01,
+    p.add_argument("--alpha", type=probability, default=0.01,
                    help="two-sided level of each test (default 0.01: |d| > 2.576 sigma)")
-    p.add_argument("--k", type=float, help="use |d| > k sigma instead of --alpha")
+    p.add_argument("--k", type=positive, help="use |d| > k sigma instead of --alpha")
     p.set_defaults(func=cmd_compare)
     return parser
 

@@ -1,0 +1,83 @@
+"""Every CLI option is validated and named in its error; --strict exits 3 on warnings."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+from conftest import SAMPLES
+
+from dgcalib_gui.cli import EXIT_INPUT, EXIT_OK, EXIT_WARNINGS, main
+
+SAMPLE = SAMPLES / "oeepe_c1_5000" / "project.dgcal"
+
+
+@pytest.fixture
+def sample_copy(tmp_path):
+    dst = tmp_path / "proj"
+    shutil.copytree(SAMPLE.parent, dst)
+    return dst / "project.dgcal"
+
+
+def _exit(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([str(a) for a in argv])
+    return exc.value.code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["calibrate", "P", "--k", "0"], "argument --k: expected a positive number, got 0"),
+    (["calibrate", "P", "--k", "-1"], "argument --k: expected a positive number, got -1"),
+    (["calibrate", "P", "--k", "nan"], "argument --k: 'nan' is not a finite number"),
+    (["calibrate", "P", "--k", "1e400"], "argument --k: '1e400' is not a finite number"),
+    (["calibrate", "P", "--k", "three"], "argument --k: 'three' is not a number"),
+    (["compare", "a", "b", "--alpha", "0"], "argument --alpha: expected a level between 0 and 1"),
+    (["compare", "a", "b", "--alpha", "1"], "argument --alpha: expected a level between 0 and 1"),
+    (["compare", "a", "b", "--k", "-2"], "argument --k: expected a positive number"),
+    (["georef", "P", "-o", "x", "--sigma-attitude-deg", "0.1", "0.2"],
+     "argument --sigma-attitude-deg: expected 1 or 3 sigmas, got 2 values"),
+    (["georef", "P", "-o", "x", "--sigma-position-m", "0.1", "0.1", "0.1", "0.1"],
+     "argument --sigma-position-m: expected 1, 2 or 3 sigmas, got 4 values"),
+    (["georef", "P", "-o", "x", "--sigma-position-m", "0"],
+     "argument --sigma-position-m: expected a positive number, got 0"),
+    (["georef", "P", "-o", "x", "--ltp-origin", "95", "10", "0"],
+     "argument --ltp-origin: LAT 95 is not on the ellipsoid (expected -90 .. 90)"),
+    (["georef", "P", "-o", "x", "--ltp-origin", "59", "10", "1e7"],
+     "argument --ltp-origin: H 1e+07 is not on the ellipsoid"),
+    (["georef", "P", "-o", "x", "--ltp-origin", "59", "inf", "0"],
+     "argument --ltp-origin: 'inf' is not a finite number"),
+])
+def test_bad_option_is_refused_naming_it(argv, message, capsys):
+    code, err = _exit(argv, capsys)
+    assert code == EXIT_INPUT
+    assert message in err and "Traceback" not in err
+
+
+def test_any_positive_k_calibrates(tmp_path, capsys):
+    flagged, thresholds = [], []
+    for k in ("3", "9", "40", "1e6"):
+        out = tmp_path / f"c{k}.json"
+        assert main(["calibrate", str(SAMPLE), "-o", str(out), "--k", k]) == EXIT_OK
+        calib = json.loads(out.read_text())
+        assert calib["outliers"]["k"] == float(k)
+        thresholds.append(calib["outliers"]["threshold"])
+        flagged.append(calib["outliers"]["n_flagged"])
+    # Sidak over six values: above k, growing with it; fewer flags as k grows
+    assert all(t >= float(k) for t, k in zip(thresholds, ("3", "9", "40", "1e6")))
+    assert thresholds[0] > 3.5 and thresholds[1] > 9.19  # t = 3.51 at k = 3, 9.19 at 9 (six values)
+    assert thresholds == sorted(thresholds) and flagged == sorted(flagged, reverse=True)
+    assert flagged[0] >= 3 and flagged[-1] == 0  # the planted gross errors, then none
+
+
+def test_strict_exits_3_on_a_warning_and_0_without(sample_copy, tmp_path, capsys):
+    out = tmp_path / "c.json"
+    assert main(["calibrate", str(sample_copy), "-o", str(out), "--strict"]) == EXIT_OK
+    d = json.loads(sample_copy.read_text())
+    d["images"] = {"exclude": ["no-such-image"]}  # a warning: the id is not in the data
+    sample_copy.write_text(json.dumps(d))
+    assert main(["calibrate", str(sample_copy), "-o", str(out), "--strict"]) == EXIT_WARNINGS
+    captured = capsys.readouterr()
+    assert "strict: 1 warning(s)" in captured.err and "no-such-image" in captured.out
+    assert json.loads(out.read_text())["warnings"]  # the file is written all the same
+    assert main(["calibrate", str(sample_copy), "-o", str(out)]) == EXIT_OK
