@@ -242,9 +242,10 @@ class SettingsDialog(QDialog):
             b.setValue(float(v))
         _set_combo(self.at_unit, at["angle_unit"])
         _set_combo(self.nav_unit, project.navigation["angle_unit"])
+        text_nav = [b for b in project.blocks if b.navigation["format"] != "sbet"]
         self._units_shared = {
             "at": len({b.at["angle_unit"] for b in project.blocks}) == 1,
-            "navigation": len({b.navigation["angle_unit"] for b in project.blocks}) == 1}
+            "navigation": len({b.navigation["angle_unit"] for b in text_nav}) <= 1}
         notes = [f"The {name} angle unit differs between the blocks: edit it in the project "
                  "file." for name, same in (("AT", self._units_shared["at"]),
                                              ("navigation", self._units_shared["navigation"]))
@@ -255,7 +256,9 @@ class SettingsDialog(QDialog):
         self.units_note.setText(" ".join(notes))
         self.units_note.setVisible(bool(notes))
         self.at_unit.setEnabled(self._units_shared["at"])
-        self.nav_unit.setEnabled(self._units_shared["navigation"])
+        self.nav_unit.setEnabled(self._units_shared["navigation"] and bool(text_nav))
+        if not text_nav:
+            self.nav_unit.setToolTip("SBET angles are radians: no unit to choose")
         system = self._system(d)
         _set_combo(self.shift, system["shift"])
         self.est_lever.setChecked(bool(system["lever_arm"]))
@@ -333,8 +336,9 @@ class SettingsDialog(QDialog):
                 at["ltp_origin"] = [b.value() for b in self.origin]
             if self.at_unit.isEnabled():
                 at["angle_unit"] = self.at_unit.currentData()
-            if self.nav_unit.isEnabled():
-                target.setdefault("navigation", {})["angle_unit"] = self.nav_unit.currentData()
+            nav = target.setdefault("navigation", {})
+            if self.nav_unit.isEnabled() and nav.get("format") != "sbet":  # SBET: radians
+                nav["angle_unit"] = self.nav_unit.currentData()
             if terrain.value() <= TERRAIN_MIN_M:
                 target.pop("terrain_height_m", None)
             else:
