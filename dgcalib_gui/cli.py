@@ -96,6 +96,14 @@ def default_output(project_path: Path) -> Path:
     return project_path.with_name(project_path.stem + ".calibration.json")
 
 
+def _protect(project, *others) -> None:
+    """The run's inputs: no output may replace them (io/atomic.py)."""
+    from .io.atomic import protect
+
+    files = project.input_files() if project is not None else []
+    protect("cli", files + [(p, what) for p, what in others if p])
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from .core.calibration import calibrate
     from .io.calibration_file import calibration_to_dict, write_calibration
@@ -104,6 +112,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from .io.summary import summary_lines
 
     project = Project.load(args.project)
+    _protect(project)
     settings = project.settings()
     if args.method:
         settings.method = args.method
@@ -171,6 +180,7 @@ def cmd_events(args: argparse.Namespace) -> int:
     from .io.project import TRAJECTORY_FORMATS, Project
 
     project = Project.load(args.project)
+    _protect(project)
     nav_section = project.navigation
     if nav_section["format"] not in TRAJECTORY_FORMATS:
         raise InputError(project.path, f"navigation.format is '{nav_section['format']}': "
@@ -209,6 +219,9 @@ def cmd_georef(args: argparse.Namespace) -> int:
     project = Project.load(args.project)
     calib_path = Path(args.calibration) if args.calibration else default_output(
         Path(args.project))
+    _protect(project, (calib_path, "the calibration file (--calibration)"),
+             *((p, "a --navigation file") for p in args.navigation),
+             *((p, "an --events file") for p in args.events))
     calib = read_calibration(calib_path)
     from .core.georef import CalibrationParameters
     from .errors import InputError
@@ -241,6 +254,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .io.report import write_report
 
     project = Project.load(args.project)
+    _protect(project, (args.calibration, "the calibration file (--calibration)"))
     calib, warnings = _read_or_calibrate(project, args.calibration)
     checks = [check_project(project, calib, apply_shifts=False)]
     if (calib.get("system") or {}).get("shifts"):
@@ -343,7 +357,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     from .errors import Cancelled, InputError
+    from .io.atomic import install_signal_cleanup
 
+    install_signal_cleanup()
     try:
         return args.func(args)
     except InputError as exc:

@@ -24,6 +24,7 @@ from ..core.system import SystemSettings
 from ..errors import InputError
 from . import schema
 from .atomic import atomic_write_text
+from .input_files import read_text
 
 FORMAT_VERSION = 1
 PROJECT_SUFFIX = ".dgcal"
@@ -117,15 +118,7 @@ class Project:
     def load(cls, path: str | os.PathLike) -> Project:
         """Read and validate a project file; :class:`InputError` on any problem."""
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8-sig")
-        except FileNotFoundError:
-            raise InputError(path, "project file not found") from None
-        except UnicodeDecodeError as exc:
-            raise InputError(path, f"not a UTF-8 text file ({exc.reason})") from None
-        except OSError as exc:
-            raise InputError(path, f"cannot read: {exc.strerror or exc}") from None
-        return cls.from_json(text, path)
+        return cls.from_json(read_text(path, "project file"), path)
 
     @classmethod
     def from_json(cls, text: str, path: str | os.PathLike | None = None) -> Project:
@@ -144,7 +137,7 @@ class Project:
             raise ValueError("no path to save the project to")
         if self.path is not None and target.resolve().parent != self.path.resolve().parent:
             self._rebase_paths(target)
-        atomic_write_text(target, self.to_json())
+        atomic_write_text(target, self.to_json(), allow=self.path)
         self.path = target
 
     def _rebase_paths(self, target: Path) -> None:
@@ -158,6 +151,24 @@ class Project:
                         section[key] = os.path.relpath(absolute, target.resolve().parent)
                     except ValueError:  # another drive
                         section[key] = str(absolute)
+
+    def input_files(self) -> list[tuple[Path, str]]:
+        """Every file the project reads, with a description: the project file, each
+        block's AT, navigation and events file (what outputs may not replace)."""
+        name = self.path.name if self.path is not None else "the project"
+        out: list[tuple[Path, str]] = []
+        if self.path is not None:
+            out.append((self.path, "the project file"))
+        for block in self.blocks:
+            raw = block.raw
+            for section, key in (("at", "path"), ("navigation", "path"),
+                                 ("navigation", "events")):
+                value = raw.get(section, {}).get(key) if isinstance(raw.get(section),
+                                                                    dict) else None
+                if isinstance(value, str) and value:
+                    out.append((self.resolve(value),
+                                f"{block.prefix}{section}.{key} of {name}"))
+        return out
 
     def _input_sections(self) -> list[dict]:
         return [s for b in self.blocks for s in (b.raw.get("at"), b.raw.get("navigation"))

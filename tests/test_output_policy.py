@@ -1,0 +1,246 @@
+"""No lost file: an output never replaces an input, a link or a device; no debris is left.
+
+Each case was seen to lose a file before the output policy of io/atomic.py.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import stat
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+from conftest import SAMPLES
+
+from dgcalib_gui.cli import EXIT_INPUT, EXIT_OK, main
+from dgcalib_gui.errors import InputError
+from dgcalib_gui.io import atomic
+from dgcalib_gui.io.atomic import atomic_write_text, remove_stale_temporaries
+
+ROOT = os.geteuid() == 0
+
+
+@pytest.fixture
+def proj(tmp_path):
+    dst = tmp_path / "P"
+    shutil.copytree(SAMPLES / "oeepe_c1_5000", dst)
+    return dst / "project.dgcal"
+
+
+@pytest.fixture
+def sbet_proj(tmp_path):
+    dst = tmp_path / "S"
+    shutil.copytree(SAMPLES / "oeepe_sbet", dst)
+    return dst / "project.dgcal"
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+
+
+def _run(argv, capsys):
+    code = main([str(a) for a in argv])
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name, what", [
+    ("at_eo.txt", "at.path of project.dgcal"),
+    ("project.dgcal", "the project file"),
+    ("gnss_imu.txt", "navigation.path of project.dgcal"),
+])
+def test_calibrate_never_overwrites_an_input(proj, name, what, capsys):
+    before = _snapshot(proj.parent)
+    code, err = _run(["calibrate", proj, "-o", proj.parent / name], capsys)
+    assert code == EXIT_INPUT
+    assert f"is an input of this run ({what}); choose another output file" in err
+    assert _snapshot(proj.parent) == before  # nothing replaced, nothing added
+
+
+def test_another_spelling_and_a_hard_link_of_an_input_are_caught(proj, tmp_path, capsys):
+    before = proj.parent.joinpath("at_eo.txt").read_bytes()
+    spelt = proj.parent / "." / ".." / "P" / "at_eo.txt"
+    assert _run(["calibrate", proj, "-o", spelt], capsys)[0] == EXIT_INPUT
+    hard = tmp_path / "hard.txt"
+    os.link(proj.parent / "at_eo.txt", hard)
+    assert _run(["calibrate", proj, "-o", hard], capsys)[0] == EXIT_INPUT
+    assert proj.parent.joinpath("at_eo.txt").read_bytes() == before
+
+
+def test_every_command_refuses_its_inputs(proj, sbet_proj, tmp_path, capsys):
+    calib = tmp_path / "c.json"
+    assert _run(["calibrate", proj, "-o", calib], capsys)[0] == EXIT_OK
+    c_before = calib.read_bytes()
+    for argv in (["georef", proj, "--calibration", calib, "-o", calib],
+                 ["georef", proj, "--calibration", calib, "-o", proj.parent / "at_eo.txt"],
+                 ["report", proj, "--calibration", calib, "-o", calib],
+                 ["report", proj, "-o", proj],
+                 ["events", sbet_proj, "-o", sbet_proj.parent / "events.txt"],
+                 ["events", sbet_proj, "-o", sbet_proj]):
+        code, err = _run(argv, capsys)
+        assert code == EXIT_INPUT, argv
+        assert "is an input of this run" in err
+    assert calib.read_bytes() == c_before
+
+
+def test_a_symbolic_link_is_written_through(proj, tmp_path, capsys):
+    target = tmp_path / "real.json"
+    target.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    assert _run(["calibrate", proj, "-o", link], capsys)[0] == EXIT_OK
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert json.loads(target.read_text())["dgcalib_calibration"] == 1
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_link_to_an_input_is_refused(proj, tmp_path, capsys):
+    link = tmp_path / "link.txt"
+    link.symlink_to(proj.parent / "at_eo.txt")
+    assert _run(["calibrate", proj, "-o", link], capsys)[0] == EXIT_INPUT
+    assert link.is_symlink()
+
+
+def test_a_fifo_is_refused_at_once_and_kept(proj, tmp_path, capsys):
+    fifo = tmp_path / "out.json"
+    os.mkfifo(fifo)
+    t0 = time.monotonic()
+    code, err = _run(["calibrate", proj, "-o", fifo], capsys)
+    assert code == EXIT_INPUT and time.monotonic() - t0 < 5.0
+    assert "is a FIFO (named pipe); dgcalib writes regular files only" in err
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+
+
+@pytest.mark.skipif(not ROOT, reason="mknod of a character device needs root")
+def test_a_device_is_refused_and_kept(proj, tmp_path, capsys):
+    dev = tmp_path / "null"
+    os.mknod(dev, stat.S_IFCHR | 0o666, os.makedev(1, 3))  # a /dev/null of our own
+    code, err = _run(["calibrate", proj, "-o", dev], capsys)
+    assert code == EXIT_INPUT and "is a character device" in err
+    assert stat.S_ISCHR(os.lstat(dev).st_mode)
+
+
+def test_a_folder_is_refused(proj, tmp_path, capsys):
+    code, err = _run(["calibrate", proj, "-o", tmp_path], capsys)
+    assert code == EXIT_INPUT and "is a folder" in err
+
+
+def test_a_read_only_file_is_refused_and_a_mode_is_kept(proj, tmp_path, capsys):
+    ro = tmp_path / "ro.json"
+    ro.write_text("keep me")
+    ro.chmod(0o444)
+    code, err = _run(["calibrate", proj, "-o", ro], capsys)
+    assert code == EXIT_INPUT and "is read-only; dgcalib does not replace it" in err
+    assert ro.read_text() == "keep me" and stat.S_IMODE(ro.stat().st_mode) == 0o444
+    rw = tmp_path / "rw.json"
+    rw.write_text("old")
+    rw.chmod(0o640)
+    assert _run(["calibrate", proj, "-o", rw], capsys)[0] == EXIT_OK
+    assert stat.S_IMODE(rw.stat().st_mode) == 0o640 and rw.read_text() != "old"
+
+
+def test_project_save_may_replace_its_own_file_only(proj, tmp_path):
+    from dgcalib_gui.io.project import Project
+
+    project = Project.load(proj)
+    atomic.protect("test", project.input_files())
+    try:
+        project.save()  # its own file: allowed
+        with pytest.raises(InputError, match="is an input of this run"):
+            project.save(proj.parent / "at_eo.txt")
+    finally:
+        atomic.unprotect("test")
+
+
+# ------------------------------------------------------------------- debris
+
+_SLOW_WRITER = textwrap.dedent("""
+    import sys, time
+    from dgcalib_gui.io.atomic import atomic_write_chunks, install_signal_cleanup
+    install_signal_cleanup()
+    def chunks():
+        for _ in range(2000):
+            yield b"x" * 4096
+            time.sleep(0.005)
+    try:
+        atomic_write_chunks(sys.argv[1], chunks())
+    except KeyboardInterrupt:
+        sys.exit(130)
+""")
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 128 + signal.SIGTERM),
+                                          (signal.SIGINT, 130)])
+def test_no_debris_after_sigterm_or_sigint(tmp_path, signum, code):
+    out = tmp_path / "out.bin"
+    out.write_bytes(b"old")
+    child = subprocess.Popen([sys.executable, "-c", _SLOW_WRITER, str(out)],
+                             cwd=Path(__file__).parents[1])
+    deadline = time.monotonic() + 20
+    while not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]:
+        assert time.monotonic() < deadline and child.poll() is None
+        time.sleep(0.02)
+    child.send_signal(signum)
+    assert child.wait(timeout=20) == code
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.bin"]
+    assert out.read_bytes() == b"old"
+
+
+def test_stale_debris_of_a_dead_process_is_removed(tmp_path):
+    out = tmp_path / "out.json"
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    stale = tmp_path / f".out.json.dgcalib-{dead}-abc123.tmp"
+    live = tmp_path / f".out.json.dgcalib-{os.getppid()}-def456.tmp"  # its writer lives
+    other = tmp_path / f".other.json.dgcalib-{dead}-abc123.tmp"  # another output's
+    for p in (stale, live, other):
+        p.write_text("x")
+    atomic_write_text(out, "new")
+    assert out.read_text() == "new"
+    assert not stale.exists() and live.exists() and other.exists()
+    assert remove_stale_temporaries(tmp_path / "other.json") == [other]
+
+
+def test_temporary_files_are_named_with_the_pid(tmp_path, monkeypatch):
+    seen = []
+    real = os.replace
+
+    def spy(src, dst):
+        seen.append(Path(src).name)
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", spy)
+    atomic_write_text(tmp_path / "a.txt", "x")
+    assert seen and seen[0].startswith(f".a.txt.dgcalib-{os.getpid()}-")
+    assert seen[0].endswith(".tmp")
+
+
+# ------------------------------------------------------------------ reading
+
+
+def test_a_fifo_as_the_project_file_is_refused_at_once(tmp_path, capsys):
+    fifo = tmp_path / "p.dgcal"
+    os.mkfifo(fifo)
+    t0 = time.monotonic()
+    code, err = _run(["calibrate", fifo], capsys)
+    assert code == EXIT_INPUT and time.monotonic() - t0 < 5.0
+    assert "is a FIFO (named pipe), not a project file" in err
+
+
+@pytest.mark.parametrize("node", ["/dev/zero", "/dev/null"])
+def test_a_device_as_the_project_file_is_refused(node, capsys):
+    if not os.path.exists(node):
+        pytest.skip(f"no {node}")
+    code, err = _run(["calibrate", node], capsys)
+    assert code == EXIT_INPUT and "is a character device, not a project file" in err
+
+
+def test_a_folder_as_the_project_file_is_refused(tmp_path, capsys):
+    code, err = _run(["calibrate", tmp_path], capsys)
+    assert code == EXIT_INPUT and "is a folder, not a project file" in err
