@@ -6,6 +6,7 @@ import pytest
 from dgcalib_gui.core import boresight as bs
 from dgcalib_gui.core import rotations as rot
 from dgcalib_gui.core.calibration import CalibrationSettings, StripSettings, calibrate
+from dgcalib_gui.core.diagnostics import ImplausibleInput
 from dgcalib_gui.core.frames import NED_TO_ENU, GridFrame, TangentPlane
 from dgcalib_gui.core.geometry import FrameSettings, Observations
 from dgcalib_gui.core.outliers import flag_outliers, sidak_threshold
@@ -162,10 +163,19 @@ def test_ignoring_convergence_or_curvature_would_be_wrong():
     gamma = g.convergence(obs.nav_llh[:, 0], obs.nav_llh[:, 1])
     assert np.degrees(gamma).mean() > 1.5  # twenty times the boresight
     obs_l, settings_l = flight("ltp")
-    settings_l.frame = FrameSettings("ltp", "EPSG:32632", (59.0, 10.0, 0.0))  # wrong origin
+    # a tangent-plane origin 557 m north of the true one: the AT's vertical tilts by
+    # 0.005 deg, five times the tolerance, and the projection centres move by as much
+    settings_l.frame = FrameSettings("ltp", "EPSG:32632", (59.255, 10.95, 0.0))
     bad = calibrate(obs_l, settings_l)
     assert np.max(np.abs(np.degrees(bad.block_angles_rad) - (0.092727, -0.008713, 0.059715))) \
         > 1e-3
+    # ... which the positions check names (a warning: under a kilometre)
+    assert [d.code for d in bad.diagnostics] == ["positions-apart"]
+    assert "557 m apart horizontally" in bad.diagnostics[0].message  # 0.005 deg of arc
+    # an origin 61 km off cannot be one flight: an error, no result
+    settings_l.frame = FrameSettings("ltp", "EPSG:32632", (59.0, 10.0, 0.0))
+    with pytest.raises(ImplausibleInput, match="61 km apart"):
+        calibrate(obs_l, settings_l)
 
 
 def test_disabled_strip_keeps_its_own_figures():

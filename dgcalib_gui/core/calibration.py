@@ -18,7 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import Cancelled
-from . import boresight, parallel, strips
+from . import boresight, diagnostics, parallel, strips
+from .diagnostics import Diagnostic, InputDescription, RunContext
+from .diagnostics_positions import check_positions
+from .diagnostics_strips import assess_strips
 from .geometry import FrameSettings, Geometry, Observations, compute_geometry
 from .outliers import flag_outliers
 from .rotations import matrix_to_xyz, wrap_rad
@@ -48,6 +51,8 @@ class StripSettings:
     max_turn_deg: float = 30.0
     strip_list: list[dict] = field(default_factory=list)
     disabled: list[str] = field(default_factory=list)
+    #: strips forced into the block estimate although gross (``strips.include``)
+    include: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -66,6 +71,9 @@ class CalibrationSettings:
     system: SystemSettings = field(default_factory=lambda: SystemSettings(
         shift="strip", lever_arm=False, dc=False))
     terrain_height_m: dict[str, float] = field(default_factory=dict)
+    #: what the project claims per block (angle units, navigation CRS and format),
+    #: for the diagnostics' hypotheses; None: the defaults (degrees, EPSG:4979, text)
+    inputs: InputDescription | None = None
 
     def geometry_key(self) -> tuple:
         """What :func:`compute_geometry` depends on (to reuse it between runs)."""
@@ -85,6 +93,9 @@ class StripResult:
     heading_deg: float       # mean flight heading
     time_range_s: tuple[float, float]
     block: str = ""
+    gross: bool = False      # far off the other strips: left out of the block estimate
+    forced: bool = False     # gross, but forced into the block estimate (strips.include)
+    off_deg: float = float("nan")  # angle of its mean misalignment from the strips' centre
 
 
 @dataclass
@@ -128,6 +139,8 @@ class CalibrationResult:
     block: np.ndarray | None = None          # (N,) str block id of each image
     blocks: list[BlockResult] = field(default_factory=list)
     system: SystemResult | None = None
+    #: plausibility findings (:mod:`.diagnostics`); each one's ``str()`` is in ``warnings``
+    diagnostics: list[Diagnostic] = field(default_factory=list)
 
     @property
     def n_outliers(self) -> int:
@@ -254,9 +267,17 @@ def calibrate(
     if unknown_disabled:
         warnings.append("disabled strip(s) not found: " + ", ".join(unknown_disabled))
     enabled_strip = np.array([sid not in disabled for sid in strip_ids], dtype=bool)
+    unknown_include = sorted(set(map(str, settings.strips.include)) - set(strip_ids))
+    if unknown_include:
+        warnings.append("strips.include: strip(s) not found: " + ", ".join(unknown_include))
     in_strip = strip_index >= 0
     group = np.where(in_strip, strip_index, 0)
     image_enabled = in_strip & enabled_strip[group] if n_strips else np.zeros(n, bool)
+    n_groups = max(n_strips, 1)
+    block_ids, block_index = block_indices(obs.block, n)
+    ctx = RunContext(obs, geometry, M, settings.frame, group, in_strip, list(strip_ids),
+                     block_ids, block_index, settings.inputs)
+    found = check_positions(ctx)  # raises ImplausibleInput (no result then)
 
     forced = {}
     for name, ids in (("exclude", settings.exclude), ("include", settings.include)):
@@ -273,18 +294,36 @@ def calibrate(
     include = forced["include"] & ~exclude
 
     step(0.6, "outliers")
-    values = np.column_stack([angles, geometry.pc_residual_m])
+    candidate = in_strip & ~exclude
+    # each strip's mean misalignment rotation (nine bincounts): the outlier rule
+    # sees angles that straddle +-180 deg (a strip turned round) as one cluster
+    sums, count = strips.rotation_sums(R_i, candidate, group, n_groups)
+    ref = matrix_to_xyz(boresight.chordal_of_sums(sums, count))
+    values = np.column_stack([diagnostics.unwrap_about(angles, ref[group]),
+                              geometry.pc_residual_m])
     floor = np.array([ANGLE_SCALE_FLOOR_RAD] * 3 + [POSITION_SCALE_FLOOR_M] * 3)
-    rule = flag_outliers(values, group, max(n_strips, 1), candidate=in_strip & ~exclude,
+    rule = flag_outliers(values, group, n_groups, candidate=candidate,
                          k=settings.k, scale_floor=floor, scale_from=image_enabled)
     outlier = rule.flagged & in_strip
     used_in_strip = in_strip & ~exclude & (~outlier | include)
+    dropped = candidate & ~used_in_strip  # the outliers: a few images
+    if dropped.any():
+        d_sums, d_count = strips.rotation_sums(R_i, dropped, group, n_groups)
+        sums, count = sums - d_sums, count - d_count
+
+    step(0.65, "plausibility")
+    assessment = assess_strips(
+        ctx, R_i, sums[:n_strips], count[:n_strips], used_in_strip, enabled_strip,
+        [str(s) for s in settings.strips.include], rule.scale[:3])
+    found += assessment.diagnostics
+    strip_on = enabled_strip & ~assessment.left_out  # gross strips out, like outliers
+    if assessment.left_out.any():
+        image_enabled = in_strip & strip_on[group]
     used = used_in_strip & image_enabled
 
     step(0.7, "block and strip estimates")
     sel = np.flatnonzero(used)
     sel_s = np.flatnonzero(used_in_strip)
-    block_ids, block_index = block_indices(obs.block, n)
 
     def estimate_of(rows: np.ndarray, of_group: np.ndarray, n_groups: int):
         return lambda: boresight.estimate(
@@ -315,6 +354,8 @@ def calibrate(
             n_used=int(per_strip.n[i]), angles_rad=per_strip.angles_rad[i],
             sigma_rad=per_strip.sigma_rad[i], pc_mean_m=pc_mean[i], pc_std_m=pc_std[i],
             heading_deg=float(heading[i]), time_range_s=(float(t_start[i]), float(t_end[i])),
+            gross=bool(assessment.gross[i]), forced=bool(assessment.forced[i]),
+            off_deg=float(np.degrees(assessment.off_rad[i])),
         )
         for i, sid in enumerate(strip_ids)
     ]
@@ -364,7 +405,7 @@ def calibrate(
             strip_sigma = pooled[None, :] / np.sqrt(per_strip.n[:n_strips])[:, None]
         system.strip_consistency = strip_consistency(
             per_strip.angles_rad[:n_strips], strip_sigma, strip_block[:n_strips],
-            per_block.angles_rad, list(strip_ids), enabled_strip, settings.system.alpha)
+            per_block.angles_rad, list(strip_ids), strip_on, settings.system.alpha)
 
     n_used = int(block.n[0])
     if n_used == 0:
@@ -377,6 +418,9 @@ def calibrate(
     if small:
         warnings.append(f"{len(small)} strip(s) with fewer than 3 images are not tested for "
                         "outliers: " + ", ".join(small[:10]))
+    if n_used:
+        found += diagnostics.check_block(block.angles_rad[0], M)
+    warnings += [str(d) for d in found]
     step(1.0, "done")
     return CalibrationResult(
         image_id=obs.image_id, time_s=obs.time_s, strip=labels, strip_index=strip_index,
@@ -388,4 +432,5 @@ def calibrate(
         outlier_threshold=rule.threshold, outlier_scale=rule.scale,
         iterations=block.iterations, warnings=warnings,
         block=None if obs.block is None else obs.block, blocks=block_results, system=system,
+        diagnostics=found,
     )

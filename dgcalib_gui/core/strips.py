@@ -115,3 +115,104 @@ def compass(heading_deg: float) -> str:
     if not np.isfinite(heading_deg):
         return ""
     return _COMPASS[int(np.floor((heading_deg % 360.0) / 45.0 + 0.5)) % 8]
+
+
+# ---- strip rotations and velocities (for the plausibility diagnostics) ------------
+
+
+def rotation_sums(R: np.ndarray, mask: np.ndarray, group: np.ndarray,
+                  n_groups: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sum of the ``(N, 3, 3)`` rotations ``R`` over ``mask``, per group.
+
+    Nine ``np.bincount`` passes (no ``(K, 3, 3)`` copy of the selected rows):
+    the images outside ``mask`` go to a spare bin that is dropped. A sparse
+    ``mask`` (a few outliers) is summed over its rows only.
+
+    Returns
+    -------
+    sums : (G, 3, 3) ndarray
+    count : (G,) ndarray of int
+    """
+    flat = np.ascontiguousarray(R).reshape(-1, 9)
+    rows = np.flatnonzero(mask) if np.count_nonzero(mask) * 8 < mask.size else None
+    if rows is not None:
+        g, flat = group[rows], flat[rows]
+    else:
+        g = np.where(mask, group, n_groups)
+    sums = np.stack([np.bincount(g, flat[:, j], n_groups + 1)[:n_groups] for j in range(9)], -1)
+    count = np.bincount(g, minlength=n_groups + 1)[:n_groups]
+    return sums.reshape(n_groups, 3, 3), count
+
+
+def rotation_angle_between(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Angle (radians) of the rotation ``A^T B``, for stacks of rotations.
+
+    ``2 asin(|A - B|_F / sqrt(8))``: the Frobenius distance of two rotations is
+    ``sqrt(8) sin(theta / 2)``; this form keeps its precision at small angles
+    (the trace form ``acos((tr - 1) / 2)`` loses half the digits there).
+    """
+    d = np.sqrt(np.sum((np.asarray(A) - np.asarray(B)) ** 2, axis=(-2, -1)))
+    return 2.0 * np.arcsin(np.clip(d / np.sqrt(8.0), 0.0, 1.0))
+
+
+#: At most this many strips (the largest) enter the medoid's pairwise distances.
+MEDOID_MAX_STRIPS = 400
+
+
+def rotation_medoid(C: np.ndarray, weight: np.ndarray) -> int:
+    """Index of the weighted medoid of the rotations ``C`` ``(G, 3, 3)``.
+
+    The rotation whose image-weighted sum of angles to the others is smallest:
+    a centre that a minority of strips far off (even by 180 degrees) cannot
+    move. Among at most :data:`MEDOID_MAX_STRIPS` strips, the ones with the
+    largest weight (``k^2`` distances from one ``(k, 9) @ (9, k)`` product).
+    Strips of weight 0 are never chosen; -1 when every weight is 0.
+    """
+    idx = np.flatnonzero(weight > 0)
+    if idx.size == 0:
+        return -1
+    if idx.size > MEDOID_MAX_STRIPS:
+        idx = idx[np.argsort(-weight[idx], kind="stable")[:MEDOID_MAX_STRIPS]]
+    X = C[idx].reshape(idx.size, 9)
+    d2 = np.clip(6.0 - 2.0 * (X @ X.T), 0.0, 8.0)  # |A - B|_F^2 = 6 - 2 tr(A^T B)
+    theta = 2.0 * np.arcsin(np.sqrt(d2 / 8.0))
+    return int(idx[np.argmin(theta @ weight[idx].astype(float))])
+
+
+def strip_velocity(position_m: np.ndarray, time_s: np.ndarray, group: np.ndarray,
+                   mask: np.ndarray) -> np.ndarray:
+    """Velocity of each image from its neighbours in time along its own strip.
+
+    Central differences ``(p[i+1] - p[i-1]) / (t[i+1] - t[i-1])`` between the
+    images of the same group in time order, one-sided at the strip ends.
+
+    Parameters
+    ----------
+    position_m : (N, 3) ndarray
+    time_s : (N,) ndarray
+    group : (N,) ndarray of int
+    mask : (N,) ndarray of bool
+        The images to use (others, and those with no finite time, get NaN).
+
+    Returns
+    -------
+    (N, 3) ndarray
+        m/s in the frame of ``position_m``; NaN where a strip has one image.
+    """
+    n = position_m.shape[0]
+    out = np.full((n, 3), np.nan)
+    idx = np.flatnonzero(mask & np.isfinite(time_s))
+    if idx.size < 2:
+        return out
+    order = idx[np.lexsort((time_s[idx], group[idx]))]
+    g, t, p = group[order], time_s[order], position_m[order]
+    k = np.arange(order.size)
+    same = g[1:] == g[:-1]
+    prev = np.where(np.r_[False, same], k - 1, k)
+    nxt = np.where(np.r_[same, False], k + 1, k)
+    dt = t[nxt] - t[prev]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = (p[nxt] - p[prev]) / dt[:, None]
+    v[~(dt > 0)] = np.nan
+    out[order] = v
+    return out

@@ -1,0 +1,310 @@
+"""Plausibility diagnostics, section a: AT and navigation positions far apart.
+
+:func:`check_positions` compares the projection centres ``PC_nav - PC_AT``
+(medians, every run) and, only when they are over the thresholds of
+:mod:`.diagnostics`, tries the hypotheses: the two horizontal columns swapped
+in the navigation or in the AT, heights in feet, a time offset of the events
+(:func:`fit_time_offset`). A hypothesis that fits decisively, or a distance over
+:data:`~.diagnostics.POSITIONS_ERROR_M`, is raised as
+:class:`~.diagnostics.ImplausibleInput`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .diagnostics import (
+    DECISIVE_RATIO,
+    ERROR,
+    EVENT_FORMATS,
+    FOOT_M,
+    LEAP_SECONDS,
+    POSITIONS_ERROR_M,
+    POSITIONS_HORIZONTAL_M,
+    POSITIONS_VERTICAL_M,
+    TIME_FIT_LEFT,
+    Diagnostic,
+    ImplausibleInput,
+    RunContext,
+    m_text,
+    median_of,
+)
+from .frames import ecef_to_geodetic, enu_to_ecef_matrix, geodetic_to_ecef
+from .geometry import FrameChain
+from .stats import median_columns
+from .strips import strip_velocity
+
+
+def check_positions(ctx: RunContext) -> list[Diagnostic]:
+    """AT and navigation projection centres against a GNSS error (section a).
+
+    Every run: the horizontal and vertical medians of ``PC_nav - PC_AT`` (one
+    ``hypot`` and one partition). Only when they are over the thresholds, per
+    block, the hypotheses.
+
+    Raises
+    ------
+    ImplausibleInput
+        Horizontal (or vertical) median over :data:`POSITIONS_ERROR_M`, or a
+        hypothesis that fits decisively.
+    """
+    r = ctx.geometry.pc_residual_m
+    if r.shape[0] == 0:
+        return []
+    hv = np.column_stack([np.hypot(r[:, 0], r[:, 1]), r[:, 2]])
+    finite = np.isfinite(hv).all(axis=1)
+    if not finite.all():
+        hv = hv[finite]
+    if hv.shape[0] == 0:
+        return []
+    med = median_columns(hv)
+    if med[0] <= POSITIONS_HORIZONTAL_M and abs(med[1]) <= POSITIONS_VERTICAL_M:
+        return []
+    out = []
+    for b in range(len(ctx.block_ids)):
+        rows = np.flatnonzero((ctx.block_index == b) & np.isfinite(r).all(axis=1))
+        if rows.size:
+            out += _block_positions(ctx, b, rows)
+    return out
+
+
+def _horizontalmedian_of(d_ecef: np.ndarray, lat: np.ndarray, lon: np.ndarray) -> float:
+    enu = np.einsum("nji,nj->ni", enu_to_ecef_matrix(lat, lon), d_ecef)
+    return median_of(np.hypot(enu[:, 0], enu[:, 1]))
+
+
+def _swap_hypotheses(ctx: RunContext, b: int, rows: np.ndarray):
+    """(what, horizontal median after, check) with the horizontal axes swapped."""
+    geo, obs = ctx.geometry, ctx.obs
+    chain = FrameChain.of(ctx.frame)
+    llh = obs.nav_llh[rows]
+    p_nav = geodetic_to_ecef(llh[:, 0], llh[:, 1], llh[:, 2], chain.ell)
+    # the lever arm in local ENU: the same at the swapped place
+    lever_enu = np.einsum("nji,nj->ni", geo.R_enu_e[rows], geo.pc_nav_ecef_m[rows] - p_nav)
+    pc_at = geo.pc_at_ecef_m[rows]
+    out = []
+    crs_text = ctx.block_inputs(b).nav_crs
+    swapped = _swapped_navigation(llh, crs_text, ctx.frame.crs)
+    if swapped is not None:
+        llh2, what, columns = swapped
+        p2 = geodetic_to_ecef(llh2[:, 0], llh2[:, 1], llh2[:, 2], chain.ell) + np.einsum(
+            "nij,nj->ni", enu_to_ecef_matrix(llh2[:, 0], llh2[:, 1]), lever_enu)
+        out.append((f"the navigation {what} swapped",
+                    _horizontalmedian_of(p2 - pc_at, llh2[:, 0], llh2[:, 1]),
+                    f"the order of the navigation {columns} columns "
+                    f"({ctx.key(b, 'navigation.columns')})"))
+    try:
+        xyz = obs.at_xyz_m[rows][:, [1, 0, 2]]
+        to_ecef = chain.grid.to_ecef if chain.grid is not None else chain.plane.to_ecef
+        at2 = to_ecef(xyz)
+    except (ValueError, RuntimeError):  # outside the projection
+        at2 = None
+    if at2 is not None and np.isfinite(at2).all():
+        what = "X and Y (easting and northing)" if chain.grid is not None else "x and y"
+        out.append((f"the AT {what} swapped",
+                    _horizontalmedian_of(geo.pc_nav_ecef_m[rows] - at2, llh[:, 0], llh[:, 1]),
+                    f"the order of the AT X and Y columns ({ctx.key(b, 'at.columns')})"))
+    return out
+
+
+def _swapped_navigation(llh: np.ndarray, crs_text: str, project_crs: str):
+    """Navigation positions with their two horizontal columns swapped, as read."""
+    import pyproj
+
+    try:
+        crs = pyproj.CRS.from_user_input(crs_text)
+        if crs.is_geographic:
+            if np.abs(llh[:, 1]).max() > np.pi / 2:
+                return None  # a longitude beyond 90 deg cannot have been a latitude
+            return (np.column_stack([llh[:, 1], llh[:, 0], llh[:, 2]]),
+                    "latitude and longitude", "latitude and longitude")
+        geo = pyproj.CRS.from_user_input(project_crs).geodetic_crs
+        fwd = pyproj.Transformer.from_crs(geo, crs, always_xy=True)
+        back = pyproj.Transformer.from_crs(crs, geo, always_xy=True)
+        e, n = fwd.transform(np.degrees(llh[:, 1]), np.degrees(llh[:, 0]))
+        lon, lat = back.transform(n, e)
+    except (pyproj.exceptions.CRSError, pyproj.exceptions.ProjError, ValueError):
+        return None
+    lat, lon = np.radians(np.asarray(lat, float)), np.radians(np.asarray(lon, float))
+    if not (np.isfinite(lat).all() and np.isfinite(lon).all()):
+        return None
+    return (np.column_stack([lat, lon, llh[:, 2]]), "easting and northing",
+            "easting and northing")
+
+
+@dataclass
+class TimeOffsetFit:
+    """The along-track fit ``r = v dt`` of a block's horizontal residuals."""
+
+    dt_s: float           # > 0: the navigation positions are those of dt later (events late)
+    sigma_s: float
+    after_m: float        # horizontal median after taking ``v dt`` off
+    reverses: bool        # strips flown in opposite directions are in the fit
+    n: int
+    speed_m_s: float      # median ground speed of the fitted images
+
+
+def fit_time_offset(ctx: RunContext, rows: np.ndarray) -> TimeOffsetFit | None:
+    """Least-squares ``dt`` from the along-track residuals and the strip velocities.
+
+    Velocity of each image from the AT projection centres of its neighbours in
+    the same strip (central differences in time, one-sided at the ends), in local
+    ENU. ``dt = sum(v . r) / sum(|v|^2)`` over the horizontal components, fitted
+    twice (the second time without the images whose residual after the first fit
+    is over three times the median: those in a turn). None without times or
+    velocities.
+    """
+    geo, t = ctx.geometry, ctx.obs.time_s[rows]
+    if np.count_nonzero(np.isfinite(t)) < 3:
+        return None
+    v_ecef = strip_velocity(geo.pc_at_ecef_m[rows], t, ctx.group[rows], ctx.in_strip[rows])
+    v = np.einsum("nji,nj->ni", geo.R_enu_e[rows], v_ecef)[:, :2]
+    speed = np.hypot(v[:, 0], v[:, 1])
+    ok = np.isfinite(speed) & (speed > 0.5)
+    if ok.sum() < 3:
+        return None
+    vh, rh = v[ok], geo.pc_residual_m[rows][ok, :2]
+    keep = np.ones(vh.shape[0], bool)
+    for _ in range(2):
+        dt = float(np.sum(vh[keep] * rh[keep]) / np.sum(vh[keep] ** 2))
+        e = np.hypot(*(rh - vh * dt).T)
+        keep = e <= max(3.0 * median_of(e), 1.0)
+    dof = max(2 * int(keep.sum()) - 1, 1)
+    sigma = float(np.sqrt(np.sum(e[keep] ** 2) / dof / np.sum(vh[keep] ** 2)))
+    # strips in opposite directions: their mean flight directions
+    g = ctx.group[rows][ok]
+    uniq, inv = np.unique(g, return_inverse=True)
+    unit = vh / speed[ok][:, None]
+    d = np.stack([np.bincount(inv, unit[:, j], uniq.size) for j in range(2)], -1)
+    d /= np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+    d = d[:200]
+    reverses = bool(uniq.size > 1 and (d @ d.T).min() < -0.5)
+    return TimeOffsetFit(dt, sigma, median_of(e), reverses, int(keep.sum()),
+                         median_of(speed[ok][keep]))
+
+
+def _whole_offset(fit: TimeOffsetFit) -> tuple[float, str]:
+    """The offset to name (a whole number of seconds when one fits) and what it is."""
+    whole = round(fit.dt_s)
+    # (velocities from neighbouring images: a bias of a few hundredths of a second)
+    if whole == 0 or abs(fit.dt_s - whole) > max(3.0 * fit.sigma_s, 0.1, 0.01 * abs(whole)):
+        return fit.dt_s, ""
+    if abs(whole) in LEAP_SECONDS:
+        return float(whole), (f"; {abs(whole)} s are the GPS-UTC leap seconds (18 since 2017): "
+                              "events in UTC and the trajectory in GPS time, or the other way")
+    return float(whole), f"; a whole {abs(whole)} s"
+
+
+def _time_diagnostic(ctx: RunContext, b: int, fit: TimeOffsetFit, h_now: float,
+                     severity: str) -> Diagnostic:
+    bi = ctx.block_inputs(b)
+    dt, what = _whole_offset(fit)
+    late = "late" if fit.dt_s > 0 else "early"
+    lever = (f" (or a lever arm {abs(fit.dt_s) * _speed(fit):.1f} m off along the body x axis)"
+             if abs(fit.dt_s) * _speed(fit) < 10.0 else "")
+    message = (f"{ctx.where(b)}the projection-centre residuals run along the flight direction "
+               f"and reverse with opposite strips: the exposure times are {abs(fit.dt_s):.2f} "
+               f"+- {fit.sigma_s:.2f} s {late} against the navigation{lever}{what}; with that "
+               f"offset the positions agree to {m_text(fit.after_m)} (now {m_text(h_now)} apart, "
+               "horizontal median)")
+    if bi.nav_format in EVENT_FORMATS:
+        check = (f"{ctx.key(b, 'navigation.time_offset_s')}: set it to "
+                 f"{bi.time_offset_s - dt:.6g} (now {bi.time_offset_s:g}), or the time system "
+                 f"of the events ({ctx.key(b, 'navigation.time_system')})")
+    else:
+        check = ("the exposure times the navigation file was interpolated at: derive it again "
+                 f"with the events moved by {-dt:+.6g} s")
+    return Diagnostic("time-offset", message, check, severity)
+
+
+def _speed(fit: TimeOffsetFit) -> float:
+    return fit.speed_m_s
+
+
+def _feet_hypotheses(ctx: RunContext, rows: np.ndarray, dU: np.ndarray):
+    """(what, vertical median after, check) with one file's heights rescaled by the foot."""
+    h_nav = ctx.obs.nav_llh[rows, 2]
+    cases = [("navigation", h_nav, 1.0)]
+    if ctx.frame.frame == "grid":  # AT Z is an ellipsoidal height there
+        cases.append(("AT", ctx.obs.at_xyz_m[rows, 2], -1.0))
+    for side, h, sign in cases:
+        for what, k in ((f"the {side} heights in feet (x 0.3048)", FOOT_M),
+                        (f"the {side} heights in metres, not feet (/ 0.3048)", 1.0 / FOOT_M)):
+            key = "navigation.crs" if side == "navigation" else "crs"
+            yield (what, median_of(dU + sign * h * (k - 1.0)),
+                   f"the unit of the {side} heights (a CRS in feet, {key}, converts easting "
+                   "and northing; the heights must be metres or stated as feet)")
+
+
+def _block_positions(ctx: RunContext, b: int, rows: np.ndarray) -> list[Diagnostic]:
+    r = ctx.geometry.pc_residual_m[rows]
+    h_now = median_of(np.hypot(r[:, 0], r[:, 1]))
+    v_now = median_of(r[:, 2])
+    if h_now <= POSITIONS_HORIZONTAL_M and abs(v_now) <= POSITIONS_VERTICAL_M:
+        return []
+    where = ctx.where(b)
+    notes = []
+    if h_now > POSITIONS_HORIZONTAL_M:
+        for what, after, check in _swap_hypotheses(ctx, b, rows):
+            if after <= POSITIONS_HORIZONTAL_M and after * DECISIVE_RATIO <= h_now:
+                raise ImplausibleInput(Diagnostic(
+                    "positions-swapped",
+                    f"{where}AT and navigation projection centres are {m_text(h_now)} apart "
+                    f"(horizontal median); with {what} they agree to {m_text(after)}",
+                    check, ERROR))
+        fit = fit_time_offset(ctx, rows)
+        if fit is not None and fit.reverses:
+            # decisive: ten times smaller, down to a GNSS error or to what the velocity
+            # noise times the offset leaves (5 % of the offset's distance)
+            if fit.after_m * DECISIVE_RATIO <= h_now and \
+                    fit.after_m <= max(POSITIONS_HORIZONTAL_M, TIME_FIT_LEFT * h_now):
+                raise ImplausibleInput(_time_diagnostic(ctx, b, fit, h_now, ERROR))
+            if fit.after_m * 4.0 <= h_now:
+                notes.append(f"a time offset of about {fit.dt_s:+.1f} s explains part of it "
+                             f"({m_text(fit.after_m)} left)")
+    if abs(v_now) > POSITIONS_VERTICAL_M:
+        for what, after, check in _feet_hypotheses(ctx, rows, r[:, 2]):
+            if abs(after) <= POSITIONS_VERTICAL_M and abs(after) * DECISIVE_RATIO <= abs(v_now):
+                raise ImplausibleInput(Diagnostic(
+                    "height-unit",
+                    f"{where}AT and navigation projection centres are {v_now:+.1f} m apart "
+                    f"vertically (median); with {what} they agree to {after:+.2f} m",
+                    check, ERROR))
+        mad = median_of(np.abs(r[:, 2] - v_now)) * 1.4826
+        if abs(v_now) < 120.0 and mad < 0.1 * abs(v_now):
+            notes.append(f"the height difference is nearly constant ({v_now:+.1f} m, robust "
+                         "scatter " f"{mad:.2f} m): heights above the geoid (orthometric) in one "
+                         "file and ellipsoidal in the other? (geoid undulations are -106 to +85 m)")
+    apart = (f"{m_text(h_now)} apart horizontally and {'+' if v_now >= 0 else '-'}{m_text(v_now)} "
+             f"vertically (medians over {rows.size} images)")
+    causes = ("the navigation CRS and column order (navigation.crs, navigation.columns), the "
+              "height datum (ellipsoidal heights, not geoid), the lever arms (lever_arm), the "
+              "event times (navigation.time_offset_s)")
+    if h_now > POSITIONS_ERROR_M or abs(v_now) > POSITIONS_ERROR_M:
+        raise ImplausibleInput(Diagnostic(
+            "positions-apart",
+            f"{where}AT and navigation projection centres are {apart}, far more than any GNSS "
+            f"error: {_places(ctx, rows)}" + "".join(f"; {n}" for n in notes),
+            "the CRS of each file (crs, navigation.crs: a valid but wrong CRS moves the "
+            "block), " + causes, ERROR))
+    return [Diagnostic(
+        "positions-apart",
+        f"{where}AT and navigation projection centres are {apart}, more than a GNSS error"
+        + "".join(f"; {n}" for n in notes), causes)]
+
+
+def _places(ctx: RunContext, rows: np.ndarray) -> str:
+    """Where the AT and the navigation put the block (median latitude and longitude)."""
+    at = ecef_to_geodetic(median_columns(ctx.geometry.pc_at_ecef_m[rows]))
+    nav = median_columns(ctx.obs.nav_llh[rows])
+
+    def place(lat: float, lon: float) -> str:
+        la, lo = np.degrees(lat), np.degrees(lon)
+        return f"{abs(la):.4f} {'N' if la >= 0 else 'S'}, {abs(lo):.4f} {'E' if lo >= 0 else 'W'}"
+
+    return (f"the AT puts the block at {place(at[0], at[1])} (in {ctx.frame.crs}), the "
+            f"navigation at {place(nav[0], nav[1])}")
+
+
