@@ -6,6 +6,11 @@ from pathlib import Path
 
 # The GUI tests need no display; without one Qt would abort.
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+# Preferences of their own: a test run never touches the user's recent files and layout
+# (gui/preferences.py; a fixture may still point QSettings at its own folder).
+import tempfile  # noqa: E402
+
+os.environ["DGCALIB_SETTINGS_DIR"] = tempfile.mkdtemp(prefix="dgcalib-test-settings-")
 
 import pytest
 
@@ -52,12 +57,14 @@ def copy_sample(tmp_path: Path, name: str = "oeepe_c1_5000") -> Path:
 
 
 @pytest.fixture
-def private_qsettings(tmp_path):
+def private_qsettings(tmp_path, monkeypatch):
     """QSettings in ``tmp_path``: the developer's own settings stay untouched."""
     from PySide6.QtCore import QSettings
 
-    QSettings.setPath(QSettings.Format.IniFormat, QSettings.Scope.UserScope,
-                      str(tmp_path / "qsettings"))
+    folder = tmp_path / "qsettings"
+    folder.mkdir(exist_ok=True)
+    monkeypatch.setenv("DGCALIB_SETTINGS_DIR", str(folder))
+    QSettings.setPath(QSettings.Format.IniFormat, QSettings.Scope.UserScope, str(folder))
 
 
 @pytest.fixture

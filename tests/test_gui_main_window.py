@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import slow_calibrate
-from PySide6.QtCore import QEvent, QPointF, QSettings, Qt
+from PySide6.QtCore import QEvent, QPointF, Qt
 from PySide6.QtGui import QMouseEvent
 from PySide6.QtWidgets import QApplication
 
@@ -20,7 +20,7 @@ from dgcalib_gui.core.calibration import calibrate
 from dgcalib_gui.gui import worker
 from dgcalib_gui.gui.about import about_text
 from dgcalib_gui.gui.main_window import MainWindow
-from dgcalib_gui.gui.preferences import sample_projects
+from dgcalib_gui.gui.preferences import app_settings, sample_projects
 from dgcalib_gui.io.loader import load_project_data
 from dgcalib_gui.io.project import Project
 
@@ -247,8 +247,7 @@ def test_unsaved_changes_title_and_close(qtbot, window, project_path, monkeypatc
     assert saved["strips"]["disabled"] == ["2"]
     assert saved["name"].startswith("Fredrikstad")  # the rest of the file survives
     assert not window.isWindowModified()
-    assert QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, "dgcalib",
-                     "dgcalib-gui").value("main_window/geometry") is not None
+    assert app_settings().value("main_window/geometry") is not None
 
 
 def test_export_calibration_summary_and_plots(qtbot, window, project_path, monkeypatch):

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..core.calibration import CalibrationResult, CalibrationSettings
 from ..errors import InputError
+from ..io import atomic
 from ..io.atomic import atomic_write_text
 from ..io.calibration_file import calibration_to_dict, write_calibration
 from ..io.summary import summary_lines
@@ -42,19 +42,10 @@ def export_plots(base: str | Path, plots: dict, fmt: str = "png") -> list[Path]:
 
 
 def _export_atomically(widget, out: Path) -> None:
-    """``widget.export`` to a temporary file beside ``out``, then a rename (issue 8)."""
-    tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")  # the suffix picks the format
-    existed = out.exists()
-    try:
+    """``widget.export`` to a temporary file beside ``out`` (its suffix picks the format),
+    then a rename, under the output policy of io/atomic.py."""
+    with atomic.replacing(out, suffix=out.suffix) as tmp:
         widget.export(tmp)
-        os.replace(tmp, out)
-    except OSError as exc:
-        try:
-            tmp.unlink()
-        except OSError:
-            pass
-        old = "the old file is unchanged" if existed else "nothing was written"
-        raise InputError(out, f"cannot write: {exc.strerror or exc}; {old}") from None
 
 
 def export_calibration(json_path: str | Path, result: CalibrationResult,

@@ -8,6 +8,7 @@ tests replace them instead of clicking.
 from __future__ import annotations
 
 import traceback
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ from PySide6.QtWidgets import (
 import dgcalib_gui
 
 from ..errors import InputError
+from ..io import atomic
 from ..io.project import PROJECT_SUFFIX, Project
 from . import export as export_mod
 from . import preferences
@@ -174,7 +176,13 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.add_recent(project.path)
         return True
 
+    def _inputs(self) -> list:
+        """The open project's files: no export may replace them (io/atomic.py)."""
+        return self.project.input_files() if self.project is not None else []
+
     def set_project(self, project: Project, run_calibration: bool = False) -> None:
+        ref = weakref.WeakMethod(self._inputs)  # (the registry must not keep a window)
+        atomic.protect(("window", id(self)), lambda: (ref() or list)())
         self._rerun_pending = False
         self.runner.abandon()
         self.rerun_timer.stop()
@@ -606,5 +614,6 @@ class MainWindow(WindowDialogs, QMainWindow):
             s = app_settings()
             s.setValue("main_window/geometry", self.saveGeometry())
             s.setValue("main_window/state", self.saveState())
+        atomic.unprotect(("window", id(self)))
         event.accept()
 

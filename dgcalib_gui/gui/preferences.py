@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from PySide6.QtCore import QSettings
@@ -13,13 +14,20 @@ from ..io.project import PROJECT_SUFFIX
 ORGANIZATION = "dgcalib"
 APPLICATION = "dgcalib-gui"
 MAX_RECENT = 10
+#: Environment variable: a folder for the preferences instead of the user's own
+#: (the test suite sets it, so a test run never touches the user's recent files).
+SETTINGS_DIR_ENV = "DGCALIB_SETTINGS_DIR"
 
 
 def app_settings() -> QSettings:
     """The user's preferences (window geometry, recent files); INI format.
 
-    Tests point ``QSettings.setPath(IniFormat, UserScope, tmp)`` elsewhere.
+    With ``$DGCALIB_SETTINGS_DIR`` set, the file ``dgcalib-gui.ini`` in that folder
+    (the test suite's own scope); tests may also point ``QSettings.setPath``.
     """
+    folder = os.environ.get(SETTINGS_DIR_ENV)
+    if folder:
+        return QSettings(os.path.join(folder, f"{APPLICATION}.ini"), QSettings.Format.IniFormat)
     return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, ORGANIZATION,
                      APPLICATION)
 

@@ -37,24 +37,31 @@ from ..errors import InputError
 TEMP_TAG = "dgcalib"
 
 _lock = threading.Lock()
-_protected: dict[object, list[tuple[int, int, str]]] = {}
+_protected: dict[object, object] = {}
 _live: set[str] = set()
 
 
 # ------------------------------------------------------------------ the inputs
 
 
-def protect(owner: object, paths: Iterable[tuple[str | os.PathLike, str]]) -> None:
+def protect(owner: object, paths) -> None:
     """Register the inputs of ``owner`` (a run, a window): outputs may not replace them.
 
     Parameters
     ----------
     owner : hashable
         Who reads them; a later call for the same owner replaces its list.
-    paths : iterable of (path, description)
+    paths : iterable of (path, description), or a callable returning one
         The description names the input in the message (``"at.path of P.dgcal"``).
-        Paths that do not exist are skipped.
+        A callable is asked at every write (a window whose project changes);
+        paths that do not exist are skipped.
     """
+    entries = paths if callable(paths) else _stats(paths)
+    with _lock:
+        _protected[owner] = entries
+
+
+def _stats(paths) -> list[tuple[int, int, str]]:
     entries = []
     for path, what in paths:
         try:
@@ -62,8 +69,7 @@ def protect(owner: object, paths: Iterable[tuple[str | os.PathLike, str]]) -> No
         except (OSError, ValueError):
             continue
         entries.append((st.st_dev, st.st_ino, what))
-    with _lock:
-        _protected[owner] = entries
+    return entries
 
 
 def unprotect(owner: object) -> None:
@@ -76,10 +82,11 @@ def _input_named(st: os.stat_result, allow: os.stat_result | None) -> str | None
     if allow is not None and (st.st_dev, st.st_ino) == (allow.st_dev, allow.st_ino):
         return None
     with _lock:
-        for entries in _protected.values():
-            for dev, ino, what in entries:
-                if (dev, ino) == (st.st_dev, st.st_ino):
-                    return what
+        registered = list(_protected.values())
+    for entries in registered:
+        for dev, ino, what in (_stats(entries()) if callable(entries) else entries):
+            if (dev, ino) == (st.st_dev, st.st_ino):
+                return what
     return None
 
 
@@ -147,7 +154,7 @@ def _temp_prefix(name: str) -> str:
     return f".{name}.{TEMP_TAG}-{os.getpid()}-"
 
 
-_TEMP_RE = re.compile(rf"^\.(?P<name>.+)\.{TEMP_TAG}-(?P<pid>\d+)-[^.]+\.tmp$")
+_TEMP_RE = re.compile(rf"^\.(?P<name>.+)\.{TEMP_TAG}-(?P<pid>\d+)-[^.]+\.tmp(\.\w+)?$")
 
 
 def _alive(pid: int) -> bool:
@@ -252,22 +259,37 @@ def atomic_write_chunks(path: str | os.PathLike, chunks: Iterable[bytes],
         When the output policy refuses ``path`` or the file cannot be written; the
         old file, if any, is unchanged.
     """
-    shown = Path(path)
-    path = output_target(path, allow)
-    folder = path.parent if str(path.parent) else Path(".")
-    remove_stale_temporaries(path)
-    tmp_name = None
-    try:
-        fd, tmp_name = tempfile.mkstemp(prefix=_temp_prefix(path.name), suffix=".tmp",
-                                        dir=folder)
-        _live.add(tmp_name)
-        with os.fdopen(fd, "wb") as fh:
+    with replacing(path, allow) as tmp:
+        with open(tmp, "wb") as fh:
             for data in chunks:
                 fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+
+
+@contextlib.contextmanager
+def replacing(path: str | os.PathLike, allow: str | os.PathLike | None = None,
+              suffix: str = ""):
+    """A temporary file to write, renamed over ``path`` when the block ends well.
+
+    The output policy is applied first; ``suffix`` is kept at the end of the
+    temporary name (a plot exporter picks its format by it). On an error the
+    temporary file is removed and :class:`InputError` says the old file is
+    unchanged.
+    """
+    shown = Path(path)
+    target = output_target(path, allow)
+    folder = target.parent if str(target.parent) else Path(".")
+    remove_stale_temporaries(target)
+    tmp_name = None
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=_temp_prefix(target.name),
+                                        suffix=".tmp" + suffix, dir=folder)
+        os.close(fd)
+        _live.add(tmp_name)
+        yield Path(tmp_name)
         try:
-            old = os.stat(path)
+            old = os.stat(target)
         except FileNotFoundError:
             old = None
         if old is not None:
@@ -280,11 +302,11 @@ def atomic_write_chunks(path: str | os.PathLike, chunks: Iterable[bytes],
             umask = os.umask(0)
             os.umask(umask)
             os.chmod(tmp_name, 0o666 & ~umask)
-        os.replace(tmp_name, path)
+        os.replace(tmp_name, target)
         _live.discard(tmp_name)
         tmp_name = None
     except OSError as exc:
-        old_text = "the old file is unchanged" if path.exists() else "nothing was written"
+        old_text = "the old file is unchanged" if target.exists() else "nothing was written"
         raise InputError(shown, f"cannot write: {exc.strerror or exc}; {old_text}") from None
     finally:
         if tmp_name is not None:
