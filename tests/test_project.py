@@ -125,3 +125,15 @@ def test_save_as_elsewhere_keeps_inputs(tmp_path):
     project.save(target)
     again = Project.load(target)
     assert again.at_path.resolve() == (SAMPLES / "oeepe_c1_5000" / "at_eo.txt").resolve()
+
+
+def test_settings_carry_forced_strips_and_what_the_inputs_claim(tmp_path):
+    p = make(tmp_path, strips={"include": ["3"], "disabled": ["4"]},
+             at={"path": "at.txt", "angle_unit": "gon"},
+             navigation={"path": "t.sbet", "format": "sbet", "events": "ev.txt",
+                         "time_offset_s": 18.0})
+    s = Project.load(p).settings()
+    assert s.strips.include == ["3"] and s.strips.disabled == ["4"]
+    block = s.inputs.for_block("1")
+    assert (block.at_angle_unit, block.nav_angle_unit, block.nav_format) == ("gon", None, "sbet")
+    assert block.nav_crs == "EPSG:4979" and block.time_offset_s == 18.0

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..core.calibration import CalibrationSettings, StripSettings
+from ..core.diagnostics import BlockInputs, InputDescription
 from ..core.frames import parse_crs
 from ..core.geometry import FrameSettings
 from ..core.rotations import is_rotation
@@ -430,6 +431,7 @@ class Project:
                 mode=strips["mode"], max_gap_s=float(strips["max_gap_s"]),
                 max_turn_deg=float(strips["max_turn_deg"]),
                 strip_list=list(strips["list"]), disabled=[str(s) for s in strips["disabled"]],
+                include=[str(s) for s in strips["include"]],
             ),
             exclude=[str(i) for i in images["exclude"]],
             include=[str(i) for i in images["include"]],
@@ -440,7 +442,20 @@ class Project:
                                  if camera["focal_length_mm"] is not None else None)),
             terrain_height_m={b.id: b.terrain_height_m for b in self.blocks
                               if b.terrain_height_m is not None},
+            inputs=self.input_description(),
         )
+
+    def input_description(self) -> InputDescription:
+        """What the project claims about each block's inputs (for the diagnostics)."""
+        out = {}
+        for b in self.blocks:
+            at, nav = b.at, b.navigation
+            out[b.id] = BlockInputs(
+                at_angle_unit=at["angle_unit"],
+                nav_angle_unit=None if nav["format"] == "sbet" else nav["angle_unit"],
+                nav_crs=nav["crs"], nav_format=nav["format"],
+                time_offset_s=float(nav["time_offset_s"]))
+        return InputDescription(out)
 
     # ---- edits (the GUI's checkboxes) ---------------------------------------
     def set_strip_enabled(self, strip_id: str, enabled: bool) -> bool:
