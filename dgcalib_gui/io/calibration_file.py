@@ -1,4 +1,10 @@
-"""The calibration file (JSON): what a calibration run found, per block, strip, image."""
+"""The calibration file (JSON): what a calibration run found, per block, strip, image.
+
+Written as strict JSON: an unknown value (a sigma from one image, a per-image
+residual that came out NaN, an infinite time) is ``null``, never ``NaN`` or
+``Infinity``. Read back (as an input of georef, report, compare) through
+:func:`read_calibration`, which checks every key (:mod:`.calibration_schema`).
+"""
 
 from __future__ import annotations
 
@@ -19,13 +25,13 @@ from ..core.system import ALPHA as ALPHA_LEVEL
 from ..errors import InputError
 from . import json_text
 from .atomic import atomic_write_chunks
-
-FORMAT_VERSION = 1
-DEFINITION = "R_c^b = Rx(ex) Ry(ey) Rz(ez) M"
+from .calibration_schema import DEFINITION, FORMAT_VERSION, parse_json, validate_calibration
 
 
-def _num(x: float, digits: int | None = None) -> float | None:
-    """JSON number or null (NaN/inf)."""
+def _num(x: float | None, digits: int | None = None) -> float | None:
+    """JSON number or null (None, NaN, infinities)."""
+    if x is None:
+        return None
     x = float(x)
     if not math.isfinite(x):
         return None
@@ -49,6 +55,7 @@ def calibration_to_dict(result: CalibrationResult, settings: CalibrationSettings
     kept as columns (``to_list()`` for a plain list, e.g. for ``json.dumps``).
     """
     b = np.degrees(result.block_angles_rad)
+    origin = settings.frame.ltp_origin_deg
     out: dict[str, Any] = {
         "dgcalib_calibration": FORMAT_VERSION,
         "project": project_name,
@@ -57,18 +64,18 @@ def calibration_to_dict(result: CalibrationResult, settings: CalibrationSettings
         "method": result.method,
         "frame": result.frame,
         "crs": settings.frame.crs,
-        "ltp_origin": (list(settings.frame.ltp_origin_deg)
-                       if settings.frame.ltp_origin_deg is not None else None),
+        "ltp_origin": [_num(v) for v in origin] if origin is not None else None,
         "definition": DEFINITION,
-        "mounting": np.asarray(settings.mounting, dtype=float).tolist(),
-        "lever_arm": {"gnss_antenna_m": list(settings.lever_gnss_m),
-                      "camera_m": list(settings.lever_camera_m)},
+        "mounting": [[_num(v) for v in row]
+                     for row in np.asarray(settings.mounting, dtype=float).tolist()],
+        "lever_arm": {"gnss_antenna_m": [_num(v) for v in settings.lever_gnss_m],
+                      "camera_m": [_num(v) for v in settings.lever_camera_m]},
         "boresight": {
             "ex_deg": _num(b[0], 9), "ey_deg": _num(b[1], 9), "ez_deg": _num(b[2], 9),
             "sigma_deg": _deg(result.block_sigma_rad), "n_images": result.block_n_used,
         },
         "outliers": {
-            "k": result.k, "threshold": round(result.outlier_threshold, 4),
+            "k": _num(result.k), "threshold": _num(result.outlier_threshold, 4),
             "rule": "any of ex, ey, ez, dE, dN, dU minus the median of the other "
                     "images of its strip, over the block's robust scale (1.4826 MAD, then "
                     "truncation-corrected RMS), > threshold (Sidak-adjusted k)",
@@ -93,7 +100,7 @@ def calibration_to_dict(result: CalibrationResult, settings: CalibrationSettings
              "ex_deg": _num(np.degrees(b.angles_rad[0]), 9),
              "ey_deg": _num(np.degrees(b.angles_rad[1]), 9),
              "ez_deg": _num(np.degrees(b.angles_rad[2]), 9),
-             "sigma_deg": _deg(b.sigma_rad), "terrain_height_m": b.terrain_height_m,
+             "sigma_deg": _deg(b.sigma_rad), "terrain_height_m": _num(b.terrain_height_m),
              "mean_height_above_ground_m": _num(b.mean_height_above_ground_m, 3)
              if b.mean_height_above_ground_m is not None else None}
             for b in result.blocks
@@ -101,11 +108,26 @@ def calibration_to_dict(result: CalibrationResult, settings: CalibrationSettings
         "images": ImageRecords(result),
         "unmatched": {"at_only": list(unmatched[0]), "navigation_only": list(unmatched[1])},
         "warnings": list(result.warnings),
+        "diagnostics": [{"code": d.code, "message": d.message, "check": d.check,
+                         "severity": d.severity}
+                        for d in getattr(result, "diagnostics", None) or []],
     }
+    focal = getattr(settings.system, "focal_length_mm", None)
+    if focal is not None:  # the camera the AT used (georef compares it with its project's)
+        out = _insert_after(out, "lever_arm", "camera", {"focal_length_mm": _num(focal)})
     if result.system is not None:
         out["system"] = system_to_dict(result.system)
     if extra:
         out.update(extra)
+    return out
+
+
+def _insert_after(d: dict, after: str, key: str, value: Any) -> dict:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        out[k] = v
+        if k == after:
+            out[key] = value
     return out
 
 
@@ -122,13 +144,17 @@ def system_to_dict(system) -> dict[str, Any]:
     lever = None
     if system.lever_arm:
         lever = _param_list(system.lever_arm)
-        lever["value"] = [_num(v, 6) if v is not None else None for v in lever["value"]]
-        lever["sigma"] = [_num(v, 6) if v is not None else None for v in lever["sigma"]]
+        lever["value"] = [_num(v, 6) for v in lever["value"]]
+        lever["sigma"] = [_num(v, 6) for v in lever["sigma"]]
+        # a value that came out unknown is not determinable, whatever the flag said
+        lever["determinable"] = [bool(d) and v is not None
+                                 for d, v in zip(lever["determinable"], lever["value"])]
     dc = None
     if system.dc_mm is not None:
-        dc = {"value": _num(system.dc_mm.value, 6) if system.dc_mm.value is not None else None,
-              "sigma": _num(system.dc_mm.sigma, 6) if system.dc_mm.sigma is not None else None,
-              "determinable": system.dc_mm.determinable, "reason": system.dc_mm.reason}
+        value = _num(system.dc_mm.value, 6)
+        dc = {"value": value, "sigma": _num(system.dc_mm.sigma, 6),
+              "determinable": bool(system.dc_mm.determinable) and value is not None,
+              "reason": system.dc_mm.reason}
     sc = system.strip_consistency
     return {
         "shift_model": system.shift_model,
@@ -156,6 +182,36 @@ def system_to_dict(system) -> dict[str, Any]:
         },
         "notes": list(system.notes),
     }
+
+
+def _null_rows(values: np.ndarray) -> list[list]:
+    """``values.tolist()`` with None for NaN and infinities (only checked per row when
+    some value is not finite)."""
+    rows = values.tolist()
+    bad = ~np.isfinite(values)
+    if bad.any():
+        for i in np.flatnonzero(bad.any(axis=1)).tolist():
+            rows[i] = [v if math.isfinite(v) else None for v in rows[i]]
+    return rows
+
+
+def _nulls(value: Any) -> Any:
+    """``value`` with every NaN or infinite float replaced by None (lists, dicts)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _nulls(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_nulls(v) for v in value]
+    return value
+
+
+def _leaf(value: Any) -> str:
+    """Strict JSON of a leaf value (unknown numbers as null, never NaN or Infinity)."""
+    try:
+        return json.dumps(value, ensure_ascii=False, allow_nan=False)
+    except ValueError:  # a NaN or infinity slipped through: unknown, i.e. null
+        return json.dumps(_nulls(value), ensure_ascii=False, allow_nan=False)
 
 
 class ImageRecords(Sequence):
@@ -221,13 +277,13 @@ class ImageRecords(Sequence):
         s = slice(a, b, step)
         ang, pc = self._columns(a, b, step)
         t = [None if not math.isfinite(v) else v for v in self.time_s[s].tolist()]
+        ang_l, pc_l = _null_rows(ang), _null_rows(pc)
         return [
             {"id": i, "strip": st, "time": tt, "used": u, "outlier": o, "angles_deg": aa,
              "pc_residual_m": p}
             for i, st, tt, u, o, aa, p in zip(self.image_id[s].tolist(), self.strip[s].tolist(),
                                               t, self.used[s].tolist(),
-                                              self.outlier[s].tolist(), ang.tolist(),
-                                              pc.tolist())
+                                              self.outlier[s].tolist(), ang_l, pc_l)
         ]
 
     def json_blocks(self, indent: int = 1) -> Iterator[bytes]:
@@ -255,8 +311,8 @@ class ImageRecords(Sequence):
                 lambda s=slice(a, b): json_text.string_block(self.image_id[s]),
                 lambda s=slice(a, b): json_text.string_block(self.strip[s]),
                 lambda s=slice(a, b): json_text.float_block(self.time_s[s], "null"),
-                *(lambda col=col: json_text.float_block(col) for col in ang.T),
-                *(lambda col=col: json_text.float_block(col) for col in pc.T))
+                *(lambda col=col: json_text.float_block(col, "null") for col in ang.T),
+                *(lambda col=col: json_text.float_block(col, "null") for col in pc.T))
             blocks = [
                 c(f'{i2}{{"id": '), ids, c(', "strip": '), strips, c(', "time": '), times,
                 c(', "used": '), json_text.choice_block(self.used[a:b], "true", "false"),
@@ -287,9 +343,8 @@ def _dump(value: Any, level: int, indent: int) -> str:
                 for k, v in value.items()]
         return "{\n" + ",\n".join(rows) + f"\n{pad}}}"
     if isinstance(value, (list, tuple)) and value and all(isinstance(v, dict) for v in value):
-        return ("[\n" + ",\n".join(inner + json.dumps(v, ensure_ascii=False) for v in value)
-                + f"\n{pad}]")
-    return json.dumps(value, ensure_ascii=False)
+        return "[\n" + ",\n".join(inner + _leaf(v) for v in value) + f"\n{pad}]"
+    return _leaf(value)
 
 
 def _json_chunks(content: dict, indent: int = 1) -> Iterator[bytes]:
@@ -320,20 +375,20 @@ def write_calibration(path: str | os.PathLike, content: dict) -> None:
 
 
 def read_calibration(path: str | os.PathLike) -> dict:
-    """Read a calibration file written by :func:`write_calibration`."""
+    """Read and check a calibration file given as an input (written by
+    :func:`write_calibration` or typed in: :mod:`.calibration_schema` gives what it may
+    hold, the minimal one is the boresight).
+
+    Raises
+    ------
+    InputError
+        One line naming the file and the key path (or the line) of the problem.
+    """
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(path, "calibration file not found") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(path, f"not valid JSON: {exc.msg}", exc.lineno, exc.colno) from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise InputError(path, f"cannot read: {exc}") from None
-    if not isinstance(data, dict) or "dgcalib_calibration" not in data:
-        raise InputError(path, "not a dgcalib calibration file")
-    version = data["dgcalib_calibration"]
-    if not isinstance(version, int) or version > FORMAT_VERSION:
-        raise InputError(path, f"calibration format version {version!r} is newer than this "
-                         f"software reads (up to {FORMAT_VERSION})")
-    return data
+    return validate_calibration(parse_json(text, path), path)

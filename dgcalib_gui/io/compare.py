@@ -8,7 +8,12 @@ calibrations are independent flights), and the test: **significant when
 ``|d| > z sigma``**, with ``z`` the two-sided normal critical value at level
 ``alpha`` (default ``alpha = 1 %``, ``z = 2.576``) or, when ``k`` is given,
 ``z = k`` (e.g. the 3-sigma rule). A quantity without a sigma on either side is
-listed with its difference and "not tested".
+listed with its difference and "not tested"; a quantity one file does not give
+(a boresight-only certificate has no lever arm) is listed as missing.
+
+Both contents are checked first (:func:`.calibration_schema.validate_calibration`),
+``k`` must be a positive finite number and ``alpha`` lie in (0, 1) (``ValueError``
+naming the CLI option).
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..core.stats import two_sided_critical
+from .calibration_schema import validate_calibration
 
 ALPHA = 0.01
 
@@ -93,10 +99,13 @@ def _row(name: str, unit: str, a, sa, b, sb, z: float, note: str = "") -> Differ
 
 
 def _lever(calib: dict):
-    """Effective lever arm ``l_cam - l_gnss - dl`` and sigma per component (None: given)."""
+    """Effective lever arm ``l_cam - l_gnss - dl`` and sigma per component (sigma None:
+    given, not estimated; value None: the file gives no lever arms)."""
     lever = calib.get("lever_arm") or {}
-    l_cam = lever.get("camera_m", [0.0, 0.0, 0.0])
-    l_gnss = lever.get("gnss_antenna_m", [0.0, 0.0, 0.0])
+    l_cam = lever.get("camera_m")
+    l_gnss = lever.get("gnss_antenna_m")
+    if l_cam is None or l_gnss is None:
+        return [None, None, None], [None, None, None]
     value = [float(c) - float(g) for c, g in zip(l_cam, l_gnss)]
     sigma: list = [None, None, None]
     corr = (calib.get("system") or {}).get("lever_arm_correction_m")
@@ -120,9 +129,18 @@ def compare(a: dict, b: dict, alpha: float = ALPHA, k: float | None = None) -> C
     k : float, optional
         Use ``|d| > k sigma`` instead of ``alpha``.
     """
+    validate_calibration(a, "A")
+    validate_calibration(b, "B")
     if k is not None:
-        z, test = float(k), f"|B - A| > {k:g} sigma (sigma = sqrt(sA^2 + sB^2))"
+        kf = float(k) if isinstance(k, (int, float)) and not isinstance(k, bool) else math.nan
+        if not (math.isfinite(kf) and kf > 0):
+            raise ValueError(f"--k: expected a positive finite number of sigmas, got {k!r}")
+        z, test = kf, f"|B - A| > {kf:g} sigma (sigma = sqrt(sA^2 + sB^2))"
     else:
+        if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not (
+                0.0 < alpha < 1.0):
+            raise ValueError(f"--alpha: expected a level between 0 and 1 (exclusive), got "
+                             f"{alpha!r}")
         z = two_sided_critical(alpha)
         test = (f"|B - A| > {z:.3f} sigma: two-sided, alpha = {100 * alpha:g} % per quantity "
                 "(normal; sigma = sqrt(sA^2 + sB^2))")
@@ -143,10 +161,12 @@ def compare(a: dict, b: dict, alpha: float = ALPHA, k: float | None = None) -> C
                                      (xb.get("sigma_deg") or [None] * 3)[j], z))
     la, sla = _lever(a)
     lb, slb = _lever(b)
+    missing = [name for name, v in (("A", la[0]), ("B", lb[0])) if v is None]
     for j, n in enumerate("xyz"):
-        out.rows.append(_row(f"lever arm {n}", "m", la[j], sla[j], lb[j], slb[j], z,
-                             "" if sla[j] is not None and slb[j] is not None
-                             else "lever arm given, not estimated, in one file"))
+        note = ("no lever arms in " + " and ".join(missing) if missing else
+                "" if sla[j] is not None and slb[j] is not None
+                else "lever arm given, not estimated, in one file")
+        out.rows.append(_row(f"lever arm {n}", "m", la[j], sla[j], lb[j], slb[j], z, note))
     dca = ((a.get("system") or {}).get("dc_mm") or {})
     dcb = ((b.get("system") or {}).get("dc_mm") or {})
     if dca or dcb:
