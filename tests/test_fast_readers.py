@@ -282,7 +282,11 @@ def test_bulk_path_is_taken(name: str) -> None:
     assert table._bulk is not None
     assert tt._bulk_floats(table, list(range(1, 8))) is not None
     assert tt._bulk_strings(table, 0, False) is not None
-    read_navigation(path)
+    if name in ("integers", "mantissa 2**53+1"):  # read in bulk, then refused: no real file
+        with pytest.raises(InputError, match="is beyond"):  # has such heights and angles
+            read_navigation(path)
+    else:
+        read_navigation(path)
     nav = tt.read_table(path, numeric_positions=range(1, 8))
     tt.float_columns(nav, {f"c{i}": i for i in range(1, 8)})
     tt.str_column(nav, 0, "image_id")

@@ -189,6 +189,28 @@ def parse_crs(text: str) -> pyproj.CRS:
 
 
 @per_thread_cache
+def crs_height_unit(crs_text: str) -> tuple[str, float, str]:
+    """The unit of the heights of positions in a CRS: ``(name, metres per unit, why)``.
+
+    The unit of the CRS's vertical axis when it has one (3D or compound CRS); else,
+    for a projected CRS, the unit of its horizontal axes (US practice: heights in
+    the grid's feet); else (a 2D geographic CRS) the metre. ``why`` says which
+    (``"the vertical axis unit of EPSG:2263+6360"``).
+    """
+    crs = parse_crs(crs_text)
+    axes = crs.axis_info
+    vertical = [a for a in axes if a.direction.lower() == "up"]
+    if vertical:
+        a = vertical[0]
+        return a.unit_name, float(a.unit_conversion_factor), f"the vertical axis unit of {crs_text}"
+    if crs.is_projected and axes:
+        a = axes[0]
+        return (a.unit_name, float(a.unit_conversion_factor),
+                f"the horizontal unit of {crs_text}, which has no vertical axis")
+    return "metre", 1.0, f"{crs_text} is geographic without a height axis: metres"
+
+
+@per_thread_cache
 def _to_geodetic(crs_text: str) -> pyproj.Transformer:
     crs = parse_crs(crs_text)
     return pyproj.Transformer.from_crs(crs, crs.geodetic_crs, always_xy=True)

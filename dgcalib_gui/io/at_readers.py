@@ -37,13 +37,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dgcalib_gui.errors import InputError
+from dgcalib_gui.io import formats
 from dgcalib_gui.io import text_table as tt
 from dgcalib_gui.io.units import file_angle_unit, to_radians
 
-AT_FORMATS = ("opk", "metashape-opk", "pix4d")
-AT_ROLES = ("image_id", "x", "y", "z", "omega", "phi", "kappa")
+AT_FORMATS = formats.AT_FORMATS
+AT_ROLES = formats.get("opk").layout()
 _NUMERIC_ROLES = AT_ROLES[1:]
-_DEFAULTS = {role: i for i, role in enumerate(AT_ROLES)}
 _R_INDICES = tuple(range(7, 16))  # r11, r12, r13, r21, ..., r33 in a Metashape row
 _R_TOLERANCE = 1e-4
 
@@ -130,6 +130,9 @@ def read_at(
     format: str = "opk",
     angle_unit: str = "deg",
     columns: Mapping[str, int | str] | None = None,
+    height_unit: str | formats.HeightUnit = "m",
+    height_why: str | None = None,
+    key: str = "at",
 ) -> ATRecords:
     """Read AT exterior orientations from a text file.
 
@@ -142,6 +145,13 @@ def read_at(
     columns : mapping, optional
         Role (``image_id, x, y, z, omega, phi, kappa``) to header name or
         0-based index; every role must be given. None: positions 0 to 6.
+    height_unit : {'m', 'ft', 'us-ft'} or HeightUnit
+        Unit of Z in the file; Z is returned in metres (X, Y stay in the CRS unit).
+    height_why : str, optional
+        Where the height unit comes from (``"the vertical unit of EPSG:2263"``), for
+        the messages.
+    key : str
+        The project section, for the messages (``"blocks[1].at"``).
 
     Returns
     -------
@@ -150,24 +160,32 @@ def read_at(
     Raises
     ------
     InputError
-        On any problem with the file or the arguments, as one line.
+        On any problem with the file or the arguments, as one line; also a header
+        that contradicts the format (:func:`~dgcalib_gui.io.text_columns.check_header`)
+        and values beyond the limits of :mod:`~dgcalib_gui.io.formats`.
     """
     path = os.fspath(path)
     if format not in AT_FORMATS:
         raise InputError(
             path, f"unknown AT format {format!r}; known formats: {', '.join(AT_FORMATS)}"
         )
+    fmt = formats.get(format)
     unit = file_angle_unit(path, angle_unit)
-    specs = tt.column_specs(path, columns, _DEFAULTS, required=AT_ROLES)
+    hu = formats.height_unit(height_unit)
+    roles = fmt.layout()
+    specs = tt.column_specs(path, columns, {r: i for i, r in enumerate(roles)},
+                            required=fmt.required())
     header = tt.header_needed(specs)
     numeric_positions = [specs[role] for role in _NUMERIC_ROLES if isinstance(specs[role], int)]
     table = tt.read_table(
         path,
         numeric_positions=numeric_positions,
         header=header,
-        header_in_comment=format == "metashape-opk",
+        header_in_comment=fmt.header_in_comment,
     )
     index = tt.resolve_columns(table, specs, check_range=columns is not None)
+    tt.check_header(table, format, {r: index[r] for r in roles}, explicit=columns is not None,
+                    key=key, angle_unit=unit, height_unit=hu, height_why=height_why)
     needed = max(index.values()) + 1
 
     numeric = {role: index[role] for role in _NUMERIC_ROLES}
@@ -180,6 +198,9 @@ def read_at(
             values, r = both[:, :6], both[:, 6:]
     if r is None:
         values = tt.float_columns(table, numeric, needed)
+    tt.check_limits(table, values, numeric)
+    if hu.metres != 1.0:
+        values[:, 2] *= hu.metres
     image_id = tt.str_column(table, index["image_id"], "image_id", needed)
     tt.check_unique_ids(path, image_id, table.line)
     opk_rad = to_radians(values[:, 3:6], unit)

@@ -2,6 +2,14 @@
 
 Ids are matched as exact strings. Ids found in only one file are counted and
 listed (``LoadReport.at_only``, ``navigation_only``), never silently dropped.
+
+Heights are converted to metres when read (:func:`height_unit_of`):
+``at.height_unit`` / ``navigation.height_unit`` when the project states one,
+else the unit of the CRS's vertical axis (3D or compound CRS), else, for a
+projected CRS, its horizontal unit; metres for a geographic CRS without a height
+axis, the tangent plane (``at.frame: "ltp"``) and an SBET. Easting and northing
+stay in the CRS unit (pyproj converts them). :meth:`LoadReport.lines` names
+every unit that is not the metre.
 """
 
 from __future__ import annotations
@@ -12,13 +20,15 @@ from pathlib import Path
 import numpy as np
 
 from ..core import parallel
-from ..core.frames import Ellipsoid, navigation_to_geodetic, parse_crs
+from ..core.frames import Ellipsoid, crs_height_unit, navigation_to_geodetic, parse_crs
 from ..core.geometry import Observations
 from ..errors import InputError
+from . import formats
 from .at_readers import ATRecords, read_at
 from .checks import input_warnings
+from .formats import TRAJECTORY_FORMATS, HeightUnit
 from .navigation_readers import NavigationRecords, read_navigation
-from .project import TRAJECTORY_FORMATS, Block, Project
+from .project import Block, Project
 from .text_columns import id_keys
 from .trajectory import TrajectoryFacts, load_trajectory_navigation
 
@@ -39,6 +49,8 @@ class LoadReport:
     warnings: list[str] = field(default_factory=list)
     trajectory: TrajectoryFacts | None = None
     blocks: list[tuple[str, LoadReport]] = field(default_factory=list)
+    #: (what, unit, why) of every file whose heights are not in metres.
+    height_units: list[tuple[str, HeightUnit, str]] = field(default_factory=list)
 
     def lines(self) -> list[str]:
         """Human-readable summary lines (the CLI's ``info`` and the GUI's log)."""
@@ -59,6 +71,9 @@ class LoadReport:
             out.append(f"time: {t0:.3f} .. {t1:.3f} s ({t1 - t0:.1f} s)")
         if self.trajectory is not None:
             out.extend(self.trajectory.lines())
+        for what, unit, why in self.height_units:
+            out.append(f"{what} heights: {unit.name} ({unit.metres:.12g} m; {why}), "
+                       "converted to metres")
         return out
 
 
@@ -72,6 +87,61 @@ class ProjectData:
     navigation: NavigationRecords
 
 
+def height_unit_of(section: dict, key: str, crs_text: str | None) -> tuple[HeightUnit, str]:
+    """The unit of a file's heights and where it comes from (see the module notes).
+
+    Parameters
+    ----------
+    section : dict
+        The ``at`` or ``navigation`` section (its ``height_unit``: a key of
+        :data:`~dgcalib_gui.io.formats.HEIGHT_UNITS`, or None to follow the CRS).
+    key : str
+        The section's key path (``"at"``, ``"blocks[1].navigation"``).
+    crs_text : str or None
+        The CRS of the positions; None: the tangent plane (metres).
+    """
+    stated = section.get("height_unit")
+    if stated is not None:
+        try:
+            return formats.height_unit(stated), f"{key}.height_unit"
+        except ValueError as exc:
+            raise InputError(None, f"{key}.height_unit: {exc}") from None
+    if crs_text is None:
+        return formats.METRE, "the tangent plane is in metres"
+    name, metres, why = crs_height_unit(crs_text)
+    for unit in formats.HEIGHT_UNITS.values():
+        if abs(unit.metres - metres) <= 1e-12:
+            return unit, why
+    return HeightUnit(name, name, metres), why
+
+
+def _at_height_unit(project: Project, block: Block) -> tuple[HeightUnit, str]:
+    at = block.at
+    return height_unit_of(at, f"{block.prefix}at", None if at["frame"] == "ltp" else project.crs)
+
+
+def _navigation_height_unit(block: Block) -> tuple[HeightUnit, str]:
+    nav = block.navigation
+    key = f"{block.prefix}navigation"
+    if nav["format"] == "sbet":
+        unit, why = height_unit_of(nav, key, None)
+        return unit, "an SBET's heights are metres" if unit.metres == 1.0 else why
+    return height_unit_of(nav, key, nav["crs"])
+
+
+def read_project_at(project: Project, block: Block | None = None) -> ATRecords:
+    """The AT file of a block (default: the first), heights in metres."""
+    block = project.blocks[0] if block is None else block
+    at = block.at
+    if not block.at_path.is_file():
+        raise InputError(block.at_path, f"file not found ({block.prefix}at.path in "
+                         f"{project.path})")
+    unit, why = _at_height_unit(project, block)
+    return read_at(block.at_path, format=at["format"], angle_unit=at["angle_unit"],
+                   columns=at["columns"], height_unit=unit, height_why=why,
+                   key=f"{block.prefix}at")
+
+
 def read_project_files(project: Project,
                        block: Block | None = None) -> tuple[ATRecords, NavigationRecords]:
     """Read the AT and navigation files of a block (default: the project's first).
@@ -79,7 +149,6 @@ def read_project_files(project: Project,
     Raises :class:`InputError` on bad input.
     """
     block = project.blocks[0] if block is None else block
-    at = block.at
     for key, path in ((f"{block.prefix}at.path", block.at_path),
                       (f"{block.prefix}navigation.path", block.navigation_path)):
         if not path.is_file():
@@ -87,8 +156,7 @@ def read_project_files(project: Project,
     # The two files side by side (numpy releases the GIL); an error of the AT file is
     # raised before one of the navigation file, as when read one after the other.
     at_records, nav_records = parallel.run(
-        lambda: read_at(block.at_path, format=at["format"], angle_unit=at["angle_unit"],
-                        columns=at["columns"]),
+        lambda: read_project_at(project, block),
         lambda: read_project_navigation(project, block),
     )
     return at_records, nav_records
@@ -104,6 +172,8 @@ def read_project_navigation(project: Project, block: Block | None = None) -> Nav
         raise InputError(block.navigation_path,
                          f"file not found ({block.prefix}navigation.path in {project.path})")
     nav_crs = parse_crs(nav["crs"])
+    unit, why = _navigation_height_unit(block)
+    key = f"{block.prefix}navigation"
     if nav["format"] in TRAJECTORY_FORMATS:
         events = block.events_path
         if events is None or not events.is_file():
@@ -114,11 +184,13 @@ def read_project_navigation(project: Project, block: Block | None = None) -> Nav
             angle_unit=nav["angle_unit"], columns=nav["columns"],
             geographic=nav_crs.is_geographic, time_offset_s=float(nav["time_offset_s"]),
             time_system=nav["time_system"], strip_column=strip_column,
-            ellipsoid=Ellipsoid.of_crs(nav_crs),
+            ellipsoid=Ellipsoid.of_crs(nav_crs), height_unit=unit, height_why=why, key=key,
+            crs=nav["crs"],
         )
     return read_navigation(
         block.navigation_path, format=nav["format"], angle_unit=nav["angle_unit"],
         columns=nav["columns"], geographic=nav_crs.is_geographic, strip_column=strip_column,
+        height_unit=unit, height_why=why, key=key, crs=nav["crs"],
     )
 
 
@@ -146,6 +218,7 @@ def _load_block(project: Project, block: Block):
         if ia.size:
             llh = navigation_to_geodetic(nav.position[inav], block.navigation["crs"],
                                          project.crs)
+            _check_projected(nav, inav, llh, block.navigation["crs"])
         return ia, inav, at_only, nav_only, llh
 
     # The plausibility checks (io/checks.py) beside the match and the conversion; errors
@@ -175,14 +248,33 @@ def _load_block(project: Project, block: Block):
         strip_column=None if nav.strip is None else nav.strip[inav],
     )
     finite_t = obs.time_s[np.isfinite(obs.time_s)]
+    heights = []
+    for what, (unit, why) in (("AT", _at_height_unit(project, block)),
+                              ("navigation", _navigation_height_unit(block))):
+        if unit.metres != 1.0:
+            heights.append((what, unit, why))
     report = LoadReport(
         at_path=Path(at.path), navigation_path=Path(nav.path), n_at=int(at.image_id.shape[0]),
         n_navigation=int(nav.image_id.shape[0]), n_matched=int(ia.size), at_only=at_only,
         navigation_only=nav_only, navigation_geographic=nav.geographic,
         time_range_s=(float(finite_t.min()), float(finite_t.max())) if finite_t.size else None,
-        warnings=warnings, trajectory=getattr(nav, "facts", None),
+        warnings=warnings, trajectory=getattr(nav, "facts", None), height_units=heights,
     )
     return obs, report, at, nav
+
+
+def _check_projected(nav: NavigationRecords, inav: np.ndarray, llh: np.ndarray,
+                     crs_text: str) -> None:
+    """Refuse navigation positions that the CRS does not take to a latitude and longitude."""
+    finite = np.isfinite(llh)
+    if finite.all():
+        return
+    j = int(np.flatnonzero(~finite.all(axis=1))[0])
+    a, b = nav.position[inav[j], :2]
+    names = ("latitude, longitude" if nav.geographic else "easting, northing")
+    raise InputError(nav.path, f"{names} {a:.6g}, {b:.6g} is no position of {crs_text} "
+                     "(the transformation gives no latitude and longitude); check the CRS and "
+                     "the column order", line=int(nav.line[inav[j]]))
 
 
 def load_project_data(project: Project) -> ProjectData:

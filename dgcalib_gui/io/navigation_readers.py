@@ -2,7 +2,9 @@
 
 Default layout (``columns=None``): ``image_id time X Y Z roll pitch heading``,
 where X, Y are easting, northing (projected) or latitude, longitude in degrees
-(``geographic=True``) and Z is the height in metres. With a ``columns`` mapping,
+(``geographic=True``) and Z is the height (in ``height_unit``; returned in metres).
+The layouts and roles are those of :data:`dgcalib_gui.io.formats.FORMATS`. With a
+``columns`` mapping,
 the roles are ``image_id``, ``easting``/``northing`` (projected) or
 ``latitude``/``longitude`` (geographic), ``height``, ``roll``, ``pitch``,
 ``heading`` (required) and ``time``, ``strip`` (optional). ``x``, ``y``, ``z``
@@ -18,10 +20,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dgcalib_gui.errors import InputError
+from dgcalib_gui.io import formats
 from dgcalib_gui.io import text_table as tt
 from dgcalib_gui.io.units import file_angle_unit, to_radians
 
-NAV_FORMATS = ("text",)
+NAV_FORMATS = formats.PER_IMAGE_NAVIGATION_FORMATS
 _ANGLES = ("roll", "pitch", "heading")
 
 
@@ -59,13 +62,6 @@ class NavigationRecords:
     warnings: list[str] = field(default_factory=list)
 
 
-def _roles(geographic: bool) -> tuple[tuple[str, ...], dict[str, str]]:
-    horizontal = ("latitude", "longitude") if geographic else ("easting", "northing")
-    required = ("image_id", *horizontal, "height", *_ANGLES)
-    aliases = {"x": horizontal[0], "y": horizontal[1], "z": "height"}
-    return required, aliases
-
-
 def _check_geographic(table: tt.TextTable, position: np.ndarray, index: Mapping[str, int]) -> None:
     """Refuse latitudes and longitudes that cannot be degrees."""
     for j, role, limit in ((0, "latitude", 90.0), (1, "longitude", 360.0)):
@@ -89,6 +85,10 @@ def read_navigation(
     columns: Mapping[str, int | str] | None = None,
     geographic: bool = False,
     strip_column: int | str | None = None,
+    height_unit: str | formats.HeightUnit = "m",
+    height_why: str | None = None,
+    key: str = "navigation",
+    crs: str | None = None,
 ) -> NavigationRecords:
     """Read per-image navigation (position, roll, pitch, heading) from a text file.
 
@@ -106,6 +106,11 @@ def read_navigation(
     strip_column : int or str, optional
         Header name or index of a strip column (the project's ``strips.column``);
         wins over ``columns['strip']``.
+    height_unit : {'m', 'ft', 'us-ft'} or HeightUnit
+        Unit of the heights in the file; returned in metres.
+    height_why, key, crs : str, optional
+        Where the height unit comes from, the project section and the CRS of the
+        positions, for the messages.
 
     Returns
     -------
@@ -123,9 +128,14 @@ def read_navigation(
             f"unknown navigation format {format!r}; known formats: {', '.join(NAV_FORMATS)}",
         )
     unit = file_angle_unit(path, angle_unit)
-    required, aliases = _roles(geographic)
-    defaults = dict(zip(("image_id", "time", *required[1:]), range(8)))
-    specs = tt.column_specs(path, columns, defaults, required, ("time", "strip"), aliases)
+    hu = formats.height_unit(height_unit)
+    fmt = formats.get(format)
+    variant = fmt.variant_of(geographic)
+    layout = fmt.layout(variant)
+    required = fmt.required(variant)
+    defaults = {role: i for i, role in enumerate(layout)}
+    specs = tt.column_specs(path, columns, defaults, required, fmt.optional,
+                            fmt.alias_map(variant))
     if strip_column is not None:
         specs["strip"] = strip_column
     numeric = [role for role in (*required[1:], "time") if role in specs]
@@ -133,6 +143,9 @@ def read_navigation(
     numeric_positions = [specs[role] for role in numeric if isinstance(specs[role], int)]
     table = tt.read_table(path, numeric_positions=numeric_positions, header=header)
     index = tt.resolve_columns(table, specs, check_range=columns is not None)
+    checked = {r: index[r] for r in (*layout, "strip") if r in index}
+    tt.check_header(table, format, checked, variant=variant, explicit=columns is not None,
+                    key=key, angle_unit=unit, height_unit=hu, height_why=height_why, crs=crs)
     needed = max(index.values()) + 1
 
     values = tt.float_columns(table, {role: index[role] for role in numeric}, needed)
@@ -147,6 +160,9 @@ def read_navigation(
     position = columns_of(required[1:4])
     if geographic:
         _check_geographic(table, position, index)
+    tt.check_limits(table, values, {role: index[role] for role in numeric})
+    if hu.metres != 1.0:
+        position[:, 2] *= hu.metres
     return NavigationRecords(
         path=path,
         image_id=image_id,

@@ -37,6 +37,22 @@ give about 200 degrees); in PDAL's ``2-points.sbet`` 172.9 and 173.1 degrees.
 
 The body axes of the SBET attitude are x forward, y right, z down, as the
 project's body frame, so ``R_b^n = Rz(platform - alpha) Ry(pitch) Rx(roll)``.
+
+Plausibility (errors naming the 0-based record and its time)
+-----------------------------------------------------------
+- :func:`check_positions`: a latitude beyond +-pi/2 or a longitude beyond +-2 pi
+  (radians) anywhere in the file: no SBET, or a corrupt record.
+- :func:`check_wander`: the wander angle changes slowly (its rate is the Earth
+  rate and the transport rate times the sine of the latitude, hundredths of a
+  degree per second away from the poles). A step of more than
+  :data:`WANDER_STEP_DEG` plus :data:`WANDER_RATE_DEG_S` times the interval
+  between two records is a jump; it is refused when the true heading (platform
+  heading - wander angle) jumps with it, i.e. when its step departs from the
+  steps of the neighbouring intervals by more than 1 degree and half the jump.
+  A jump of the wander angle that the platform heading makes too (the frame was
+  reset, the true heading continues) is harmless.
+- :func:`check_finite`: NaN or infinity in a field the interpolation uses, in the
+  records around the events (other records are not read).
 """
 
 from __future__ import annotations
@@ -48,18 +64,20 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
+from . import formats
 
-SBET_FIELDS: tuple[str, ...] = (
-    "time", "latitude", "longitude", "altitude",
-    "x_velocity", "y_velocity", "z_velocity",
-    "roll", "pitch", "platform_heading", "wander_angle",
-    "x_acceleration", "y_acceleration", "z_acceleration",
-    "x_angular_rate", "y_angular_rate", "z_angular_rate",
-)
+#: The record fields, in order (from the table of formats).
+SBET_FIELDS: tuple[str, ...] = tuple(name for name, _ in formats.get("sbet").binary)
 #: One SBET record: 17 little-endian float64.
 SBET_DTYPE = np.dtype([(name, "<f8") for name in SBET_FIELDS])
 RECORD_SIZE = SBET_DTYPE.itemsize  # 136 bytes
 assert RECORD_SIZE == 136
+#: Fields the interpolation uses (checked for NaN and infinity in the records it takes).
+USED_FIELDS: tuple[str, ...] = SBET_FIELDS[1:11]
+#: A wander-angle step over this (plus the rate below times the interval) is a jump.
+WANDER_STEP_DEG = 1.0
+WANDER_RATE_DEG_S = 0.5
+_TRUE_HEADING_STEP_DEG = 1.0
 
 
 def open_sbet(path: str | os.PathLike) -> np.ndarray:
@@ -137,3 +155,81 @@ def ned_to_wander_velocity(v_ned: ArrayLike, wander_angle: ArrayLike) -> np.ndar
     c, s = np.cos(a), np.sin(a)
     vn, ve = v[..., 0], v[..., 1]
     return np.stack([vn * c - ve * s, -vn * s - ve * c, -v[..., 2]], axis=-1)
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.mod(a + np.pi, 2.0 * np.pi) - np.pi
+
+
+def _where(k: int, time_s: np.ndarray) -> str:
+    return f"record {k} (0-based, time {float(time_s[k]):.6f} s)"
+
+
+def check_positions(path: str, records: np.ndarray, time_s: np.ndarray) -> None:
+    """Refuse latitudes beyond +-pi/2 and longitudes beyond +-2 pi (whole file, radians)."""
+    for name, limit, text in (("latitude", np.pi / 2, "pi/2 (90 deg)"),
+                              ("longitude", 2 * np.pi, "2 pi (360 deg)")):
+        over = np.abs(records[name]) > limit  # (NaN is not over: left to check_finite)
+        if not over.any():
+            continue
+        k = int(np.flatnonzero(over)[0])
+        v = float(records[name][k])
+        raise InputError(path, f"{_where(k, time_s)}: {name} {v:.6g} rad ({np.degrees(v):.4f} "
+                               f"deg) is beyond +-{text}; an SBET gives radians: is the file "
+                               "an SBET, and is this record intact?")
+
+
+def check_wander(path: str, records: np.ndarray, time_s: np.ndarray) -> None:
+    """Refuse a wander-angle jump that makes the true heading jump (see the module notes)."""
+    wander = records["wander_angle"]
+    step = np.diff(wander)
+    limit = np.radians(WANDER_STEP_DEG)
+    suspect = np.flatnonzero(np.abs(step) > limit)  # (a wrap at +-pi is checked below)
+    if not suspect.size:
+        return
+    n = len(time_s)
+    dt = np.diff(time_s)
+    allowed = limit + np.radians(WANDER_RATE_DEG_S) * dt[suspect]
+    dw = _wrap(step[suspect])
+    suspect, dw = suspect[np.abs(dw) > allowed], dw[np.abs(dw) > allowed]
+    if not suspect.size:
+        return
+    # The true heading over the intervals k-1, k, k+1 of each suspect step k.
+    around = np.clip(suspect[:, None] + np.arange(-1, 3), 0, n - 1)
+    r = np.asarray(records[around.ravel()])
+    th = (r["platform_heading"] - r["wander_angle"]).reshape(-1, 4)
+    dth = _wrap(np.diff(th, axis=1))  # (K, 3): steps k-1, k, k+1
+    span = np.diff(time_s[around], axis=1)
+    has = span > 0  # the first and last records have one neighbour interval only
+    has[:, 1] = False
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rate = np.where(has, dth / np.where(has, span, 1.0), 0.0)
+    count = has.sum(axis=1)
+    predicted = np.where(count > 0, rate.sum(axis=1) / np.maximum(count, 1), 0.0) * span[:, 1]
+    departure = np.abs(_wrap(dth[:, 1] - predicted))
+    jump = departure > np.maximum(np.radians(_TRUE_HEADING_STEP_DEG), 0.5 * np.abs(dw))
+    if not jump.any():
+        return
+    j = int(np.flatnonzero(jump)[0])
+    k = int(suspect[j]) + 1
+    raise InputError(
+        path, f"{_where(k, time_s)}: the wander angle jumps by {np.degrees(dw[j]):.3f} deg from "
+              f"the previous record and the true heading (platform heading - wander angle) "
+              f"jumps with it by {np.degrees(dth[j, 1]):.3f} deg; a wander angle changes "
+              "slowly: the record is corrupt")
+
+
+def check_finite(path: str, taken: np.ndarray, index: np.ndarray) -> None:
+    """Refuse NaN or infinity in the :data:`USED_FIELDS` of the records ``taken``
+    (``records[index]``), naming the first such record (lowest number) and field."""
+    values = np.stack([taken[name] for name in USED_FIELDS], axis=-1)
+    bad = ~np.isfinite(values)
+    if not bad.any():
+        return
+    rows = np.flatnonzero(bad.any(axis=1))
+    j = int(rows[np.argmin(index[rows])])
+    field = USED_FIELDS[int(np.flatnonzero(bad[j])[0])]
+    raise InputError(
+        path, f"record {int(index[j])} (0-based, time {float(taken['time'][j]):.6f} s): {field} "
+              f"is {values[j, USED_FIELDS.index(field)]!r}, not a finite number; the record is "
+              "next to an event and needed for its interpolation")

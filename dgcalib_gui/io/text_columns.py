@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dgcalib_gui.errors import InputError
+from dgcalib_gui.io import formats
 
 if TYPE_CHECKING:  # text_table imports this module (and re-exports its functions)
     from dgcalib_gui.io.text_table import TextTable
@@ -228,3 +229,302 @@ def resolve_columns(
 def header_needed(specs: Mapping[str, int | str]) -> bool | None:
     """True when a column is given by name (the file must have a header), else None."""
     return True if any(isinstance(spec, str) for spec in specs.values()) else None
+
+
+# ------------------------------------------------------------- header check
+
+def _known(name: str) -> frozenset[str] | None:
+    return formats.roles_named(name)
+
+
+def _candidate_header(
+    table: TextTable, roles: Mapping[str, int], explicit: bool
+) -> tuple[list[str], int | None, bool] | None:
+    """(names, line, from_comment) to check, or None (no header: nothing to check).
+
+    A header line (or the comment header of a format that reads one) always; else,
+    for the default layout only, the last ``#`` line before the data when it has
+    a name for every role's column and names the table knows at half of them.
+    """
+    if table.header is not None:
+        return table.header, table.header_line, False
+    comment = getattr(table, "comment", None)
+    if explicit or comment is None:
+        return None
+    line, names = comment
+    if len(names) <= max(roles.values(), default=0):
+        return None
+    known = sum(_known(names[i]) is not None for i in roles.values())
+    if known < max(2, (len(roles) + 1) // 2):
+        return None
+    return names, line, True
+
+
+def _subsequence(signature: Sequence[Sequence[str]], names: Sequence[str]) -> bool:
+    it = iter(names)
+    return all(any(n in alts for n in it) for alts in signature)
+
+
+def _fits(fmt: formats.Format, variant: str, header: Sequence[str]) -> bool:
+    """The default layout of ``fmt`` reads ``header`` with every required role named."""
+    roles = fmt.layout(variant)
+    if len(header) < len(roles):
+        return False
+    for i, role in enumerate(roles):
+        got = _known(header[i])
+        if role in fmt.optional:
+            if got is not None and role not in got:
+                return False
+        elif got is None or role not in got:
+            return False
+    return True
+
+
+def _mapping(fmt: formats.Format, variant: str, header: Sequence[str]) -> dict | None:
+    """A ``columns`` mapping of ``fmt`` from the header names, or None."""
+    out: dict[str, int | str] = {}
+    taken: set[int] = set()
+    for role in fmt.layout(variant):
+        found = [(len(got), i) for i, h in enumerate(header)
+                 if (got := _known(h)) is not None and role in got and i not in taken]
+        if not found:
+            if role in fmt.optional:
+                continue
+            return None
+        best = min(found)
+        if sum(1 for f in found if f[0] == best[0]) > 1:
+            return None  # two columns fit the role as well: no guess
+        i = best[1]
+        taken.add(i)
+        name = header[i]
+        out[role] = name if name and header.count(name) == 1 else i
+    default = {r: i for i, r in enumerate(fmt.layout(variant))}
+    if all(isinstance(v, str) and header.index(v) == default.get(r) for r, v in out.items()):
+        return None  # the default layout already reads it so
+    return out
+
+
+def _contradiction(
+    fmt: formats.Format,
+    variant: str,
+    header: Sequence[str],
+    bad: list[tuple[str, int, str, frozenset[str]]],
+    explicit: bool,
+    key: str,
+    crs: str | None,
+) -> str:
+    """The one-line message for header names that contradict their roles."""
+    names = " ".join(name for _, _, name, _ in bad)
+    roles = " ".join(role for role, _, _, _ in bad)
+    cols = ("column " if len(bad) == 1 else "columns ") + ", ".join(
+        str(col + 1) for _, col, _, _ in bad)
+    plural = "s" if len(bad) > 1 else ""
+    if explicit:
+        head = f"{key}.columns maps {roles} to header name{plural} {names} ({cols})"
+    else:
+        head = (f"header name{plural} {names} ({cols}) where {key}.format '{fmt.name}' reads "
+                f"{roles}")
+    norm = [formats.normalise(h)[0] for h in header]
+    looks, fixes = "", []
+    for lk in formats.LOOKALIKES:
+        if fmt.kind in lk.kinds and _subsequence(lk.signature, norm):
+            looks = lk.looks
+            fixes.append(lk.advice)
+            break
+    crs_text = f" {crs}" if crs else ""
+    in_layout = set(fmt.layout(variant))
+
+    def all_are(expected: set[str], found: str) -> bool:
+        """Every bad column expects a role of ``expected`` groups and holds a name of
+        roles of the group ``found`` only."""
+        return all(formats.ROLES[role].group in expected
+                   and found in {formats.ROLES[r].group for r in got}
+                   for role, _, _, got in bad)
+
+    if not looks:
+        if all(not got for _, _, _, got in bad):
+            looks = "; ".join(f"{name} is {formats.other_name_text(name)}"
+                              for _, _, name, _ in bad)
+        elif all_are({"opk"}, "attitude"):
+            looks = ("the angles are yaw/pitch/roll or roll/pitch/heading (a navigation "
+                     "attitude or a reference export), not omega/phi/kappa")
+            fixes.append("export omega, phi, kappa of the cameras from the AT software")
+        elif fmt.kind == formats.AT and all_are({formats.PROJECTED}, formats.GEOGRAPHIC):
+            looks = ("the positions are geographic (latitude/longitude in degrees), not "
+                     "projected X, Y")
+            fixes.append("export the AT in the project's projected CRS (at.frame 'grid')")
+        elif all_are({formats.PROJECTED}, formats.GEOGRAPHIC) and \
+                formats.GEOGRAPHIC in fmt.layouts:
+            looks = f"the positions are latitude/longitude but navigation.crs{crs_text} is " \
+                    "projected"
+            fixes.append("set navigation.crs to the file's geographic CRS (e.g. EPSG:4979)")
+        elif all_are({formats.GEOGRAPHIC}, formats.PROJECTED) and \
+                formats.PROJECTED in fmt.layouts:
+            looks = f"the positions are easting/northing but navigation.crs{crs_text} is " \
+                    "geographic"
+            fixes.append("set navigation.crs to the file's projected CRS")
+        elif all_are({"attitude"}, "opk"):
+            looks = ("omega/phi/kappa are the camera angles of an AT file, not the "
+                     "navigation's roll/pitch/heading")
+            fixes.append("is it the AT file (at.path)?")
+        elif all(got & in_layout for _, _, _, got in bad):
+            looks = (f"the columns are in another order than {key}.format '{fmt.name}' reads "
+                     "them")
+        else:
+            looks = f"the columns are not those of {key}.format '{fmt.name}'"
+    variants = [variant] + [v for v in fmt.variants if v != variant]
+    for v in variants:
+        mapping = _mapping(fmt, v, header)
+        if mapping is None or (v != variant and _fits(fmt, v, header)):
+            continue  # (a variant whose default layout fits: the CRS advice above says it)
+        import json
+
+        where = f" with a {v} navigation.crs" if v != variant else ""
+        fixes.append(f"{key}.columns {json.dumps(mapping)} reads it{where}")
+        break
+    for other_fmt in formats.FORMATS.values():
+        if other_fmt.name == fmt.name:
+            continue
+        if other_fmt.kind == formats.EVENTS and len(header) > 3:
+            continue  # (id and time begin most navigation files)
+        for v in other_fmt.variants:
+            if other_fmt.layouts and _fits(other_fmt, v, header):
+                side = "at" if other_fmt.kind == formats.AT else "navigation"
+                if other_fmt.kind == formats.EVENTS:
+                    side = "navigation.events"
+                    what = "an events file"
+                else:
+                    what = f"{side}.format '{other_fmt.name}'"
+                    what += f" with a {v} navigation.crs" if v else ""
+                if other_fmt.kind != fmt.kind:
+                    fixes.append(f"its columns are those of {what}: is it that file?")
+                break
+        if len(fixes) >= 3:
+            break
+    if not fixes:
+        roles_text = ", ".join(formats.column_roles(fmt.name))
+        fixes.append(f"map the columns with {key}.columns (roles: {roles_text})")
+    return f"{head}: {looks}; " + "; or ".join(fixes)
+
+
+_ANGLE_GROUPS = ("opk", "attitude")
+
+
+def _unit_problem(
+    role: str, name: str, col: int, unit: str, key: str, angle_unit: str | None,
+    height_unit: formats.HeightUnit | None, height_why: str | None,
+) -> str | None:
+    group = formats.ROLES[role].group
+    said = f"header name {name!r} (column {col + 1}) says {unit}"
+    if group in _ANGLE_GROUPS and unit in ("deg", "rad", "gon") and angle_unit is not None \
+            and unit != angle_unit:
+        return (f"{said} but {key}.angle_unit is '{angle_unit}'; set {key}.angle_unit to "
+                f"'{unit}' if the header is right")
+    if group == formats.GEOGRAPHIC and unit in ("rad", "gon"):
+        return f"{said}, but {role} is read in degrees; convert the file to degrees"
+    if group == "height" and height_unit is not None and unit in ("m", "ft", "us-ft"):
+        if (unit == "m") != (height_unit.metres == 1.0):
+            why = f" ({height_why})" if height_why else ""
+            return (f"{said} but the heights are read in {height_unit.name}{why}; set "
+                    f"{key}.height_unit to '{unit}' if the header is right")
+    return None
+
+
+def check_header(
+    table: TextTable,
+    format_name: str,
+    index: Mapping[str, int],
+    *,
+    variant: str = "",
+    explicit: bool = False,
+    key: str = "at",
+    angle_unit: str | None = None,
+    height_unit: formats.HeightUnit | None = None,
+    height_why: str | None = None,
+    crs: str | None = None,
+) -> None:
+    """Refuse header names that contradict the roles of their columns.
+
+    Looks at the header line (or the comment header, see
+    :func:`_candidate_header`) only: the cost does not grow with the file.
+
+    Parameters
+    ----------
+    table : TextTable
+    format_name : str
+        The declared format (a name of :data:`dgcalib_gui.io.formats.FORMATS`).
+    index : mapping of str to int
+        Each role read and its 0-based column.
+    variant : str
+        ``'projected'`` or ``'geographic'`` for navigation formats.
+    explicit : bool
+        The columns come from the user's ``columns`` mapping.
+    key : str
+        The project section for the messages (``'at'``, ``'navigation'``).
+    angle_unit, height_unit, height_why : optional
+        The declared units, checked against units in the names (``omega_rad``,
+        ``Z (ft)``); ``height_why`` says where the height unit comes from.
+    crs : str, optional
+        The CRS of the positions, for the messages.
+
+    Raises
+    ------
+    InputError
+        ``FILE:LINE: header names ... where ... reads ...: what the file looks
+        like; which format or columns mapping reads it``.
+    """
+    found = _candidate_header(table, index, explicit)
+    if found is None:
+        return
+    header, line, _ = found
+    fmt = formats.get(format_name)
+    bad = []
+    for role, col in index.items():
+        if role not in formats.ROLES or col >= len(header):
+            continue
+        name = header[col]
+        got = _known(name)
+        if got is None or role in got:
+            continue
+        if explicit and len(formats.normalise(name)[0]) == 1:
+            continue
+        bad.append((role, col, name, got))
+    if bad:
+        message = _contradiction(fmt, variant, header, bad, explicit, key, crs)
+        raise InputError(table.path, message, line=line)
+    for role, col in index.items():
+        if role not in formats.ROLES or col >= len(header):
+            continue
+        unit = formats.normalise(header[col])[1]
+        if unit is None:
+            continue
+        problem = _unit_problem(role, header[col], col, unit, key, angle_unit, height_unit,
+                                height_why)
+        if problem:
+            raise InputError(table.path, problem, line=line)
+
+
+def check_limits(table: TextTable, values: np.ndarray, columns: Mapping[str, int]) -> None:
+    """Refuse values beyond the table's limit of their role (no Earth position has them).
+
+    ``values`` (N, K) holds the columns ``columns`` (role to 0-based index) in that
+    order; roles without a limit are not checked. One vectorised comparison.
+    """
+    limits = np.array([formats.ROLES[r].limit if r in formats.ROLES and
+                       formats.ROLES[r].limit is not None else np.inf for r in columns])
+    if not values.size or np.isinf(limits).all():
+        return
+    over = np.abs(values) > limits
+    if not over.any():
+        return
+    r = int(np.flatnonzero(over.any(axis=1))[0])
+    j = int(np.flatnonzero(over[r])[0])
+    role, index = list(columns.items())[j]
+    unit = formats.ROLES[role].unit
+    raise InputError(
+        table.path,
+        f"{role} {values[r, j]:.6g} is beyond +-{limits[j]:g} ({unit}): no real file "
+        f"has it; check the column order and the unit",
+        line=table.line[r],
+        column=index + 1,
+    )

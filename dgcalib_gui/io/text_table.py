@@ -67,6 +67,8 @@ from numpy.lib.stride_tricks import as_strided
 
 from dgcalib_gui.errors import InputError
 from dgcalib_gui.io.text_columns import (  # re-exported: one import point for readers
+    check_header,
+    check_limits,
     check_unique_ids,
     column_specs,
     header_needed,
@@ -78,6 +80,8 @@ from dgcalib_gui.io.text_columns import (  # re-exported: one import point for r
 __all__ = [
     "WHITESPACE",
     "TextTable",
+    "check_header",
+    "check_limits",
     "check_unique_ids",
     "column_specs",
     "float_column",
@@ -96,6 +100,7 @@ WHITESPACE = " "
 
 _SEPARATORS = ("\t", ";", ",")
 _SAMPLE_LINES = 50
+_COMMENT_LOOKBACK = 100  # lines looked back for TextTable.comment
 _QUOTE_OPENER = re.compile(r"""(?:^|[\s;,])(["'])""", re.MULTILINE)
 _QUOTED = re.compile(r""""[^"\n]*"|'[^'\n]*'""")
 
@@ -122,6 +127,10 @@ class TextTable:
     quote : str or None
         The quote character honoured by the tokenizer, None when the file has no
         quoted fields.
+    comment : (int, list of str) or None
+        The 1-based line and the names of the last ``#`` line (of the 100) before
+        the first data line, None without one: a header written as a comment,
+        checked against the format (:func:`~dgcalib_gui.io.text_columns.check_header`).
     """
 
     def __init__(
@@ -134,8 +143,10 @@ class TextTable:
         separator: str,
         quote: str | None,
         bulk: _Bulk | None = None,
+        comment: tuple[int, list[str]] | None = None,
     ) -> None:
         self.path = path
+        self.comment = comment
         self.header = header
         self.header_line = header_line
         self.line = line
@@ -321,10 +332,14 @@ def _find_separator(sample: Sequence[str], quote: str | None, min_fields: int) -
 
 
 def _comment_header(
-    stripped: list[str], first_data: int, quote: str | None
+    stripped: list[str], first_data: int, quote: str | None, lookback: int | None = None
 ) -> tuple[int, list[str]] | None:
-    """(1-based line, names) of the last comment line before the data, or None."""
-    for i in range(first_data - 1, -1, -1):
+    """(1-based line, names) of the last comment line before the data, or None.
+
+    ``lookback``: look at most that many lines back (None: to the file's start).
+    """
+    stop = -1 if lookback is None else max(-1, first_data - 1 - lookback)
+    for i in range(first_data - 1, stop, -1):
         if stripped[i].startswith("#"):
             text = stripped[i].lstrip("#").strip()
             if not text:
@@ -599,14 +614,16 @@ def _read_bulk(
         first_line = u[start[keep[0]] : end[keep[0]]].tobytes().decode("ascii")
     bulk = _Bulk(u, start[keep], end[keep], first[keep], sep)
     line = keep.astype(np.int64) + 1
+    comment = _comment_header(_Lines(stripped), int(keep[0]), None, _COMMENT_LOOKBACK)
     if header_in_comment:
-        comment = _comment_header(_Lines(stripped), int(keep[0]), None)
-        if comment is not None:
-            return TextTable(path, comment[1], comment[0], None, line, separator, None, bulk)
+        named = _comment_header(_Lines(stripped), int(keep[0]), None)
+        if named is not None:
+            return TextTable(path, named[1], named[0], None, line, separator, None, bulk,
+                             comment)
     names, header_line, bulk, line = _header_of(
         path, _split_line(first_line, separator, None), numeric_positions, header, bulk, line
     )
-    return TextTable(path, names, header_line, None, line, separator, None, bulk)
+    return TextTable(path, names, header_line, None, line, separator, None, bulk, comment)
 
 
 class _Lines:
@@ -904,14 +921,16 @@ def read_table(
     del all_lines, text
 
     first = _split_line(lines[0], separator, quote)
+    comment = _comment_header(stripped, keep[0], quote, _COMMENT_LOOKBACK)
     if header_in_comment:
-        comment = _comment_header(stripped, keep[0], quote)
-        if comment is not None:
-            return TextTable(path, comment[1], comment[0], lines, line, separator, quote)
+        named = _comment_header(stripped, keep[0], quote)
+        if named is not None:
+            return TextTable(path, named[1], named[0], lines, line, separator, quote,
+                             comment=comment)
     names, header_line, lines, line = _header_of(
         path, first, numeric_positions, header, lines, line
     )
-    return TextTable(path, names, header_line, lines, line, separator, quote)
+    return TextTable(path, names, header_line, lines, line, separator, quote, comment=comment)
 
 
 def _header_of(

@@ -53,17 +53,24 @@ from ..core.interpolation import (
 )
 from ..core.rotations import matrix_to_rph, rph_to_matrix
 from ..errors import InputError
+from . import formats
 from . import text_table as tt
 from .navigation_readers import NavigationRecords
-from .sbet import open_sbet, true_heading, wander_to_ned_velocity
+from .sbet import (
+    check_finite,
+    check_positions,
+    check_wander,
+    open_sbet,
+    true_heading,
+    wander_to_ned_velocity,
+)
 from .units import file_angle_unit, to_radians
 
-TRAJECTORY_FORMATS = ("sbet", "trajectory-text")
+TRAJECTORY_FORMATS = formats.TRAJECTORY_FORMATS
 #: Time systems and the largest time each allows (seconds of the week / day).
 TIME_SYSTEMS: dict[str, float] = {"gps-sow": 604800.0, "gps-sod": 86400.0, "utc-sod": 86400.0}
 #: Warnings naming single images, at most this many (the rest are counted).
 MAX_IMAGE_WARNINGS = 20
-_ANGLES = ("roll", "pitch", "heading")
 
 
 # ------------------------------------------------------------------ trajectories
@@ -122,6 +129,7 @@ class SbetTrajectory(Trajectory):
 
     def take(self, index: np.ndarray) -> Samples:
         r = np.asarray(self.records[index])
+        check_finite(self.path, r, np.asarray(index))
         position = np.stack(
             [np.degrees(r["latitude"]), np.degrees(r["longitude"]), r["altitude"]], axis=-1
         )
@@ -197,11 +205,9 @@ def read_sbet_trajectory(path: str | os.PathLike) -> SbetTrajectory:
             path, f"record {int(np.flatnonzero(bad)[0])} (0-based): time is not a finite number"
         )
     _check_increasing(path, traj.time_s, None, "record")
+    check_positions(path, traj.records, traj.time_s)
+    check_wander(path, traj.records, traj.time_s)
     return traj
-
-
-def _horizontal_roles(geographic: bool) -> tuple[str, str]:
-    return ("latitude", "longitude") if geographic else ("easting", "northing")
 
 
 def read_trajectory_text(
@@ -209,18 +215,33 @@ def read_trajectory_text(
     angle_unit: str = "deg",
     columns: Mapping[str, int | str] | None = None,
     geographic: bool = False,
+    height_unit: str | formats.HeightUnit = "m",
+    height_why: str | None = None,
+    key: str = "navigation",
+    crs: str | None = None,
 ) -> ArrayTrajectory:
-    """Read a text trajectory ``time X Y Z roll pitch heading`` (see the module notes)."""
+    """Read a text trajectory ``time X Y Z roll pitch heading`` (see the module notes).
+
+    Heights are read in ``height_unit`` and returned in metres; the header is
+    checked against the format (:func:`~dgcalib_gui.io.text_columns.check_header`,
+    ``height_why``, ``key`` and ``crs`` for its messages), the values against the
+    limits of :mod:`~dgcalib_gui.io.formats`.
+    """
     path = os.fspath(path)
     unit = file_angle_unit(path, angle_unit)
-    horizontal = _horizontal_roles(geographic)
-    required = ("time", *horizontal, "height", *_ANGLES)
-    aliases = {"x": horizontal[0], "y": horizontal[1], "z": "height"}
-    defaults = dict(zip(required, range(7)))
-    specs = tt.column_specs(path, columns, defaults, required, (), aliases)
+    hu = formats.height_unit(height_unit)
+    fmt = formats.get("trajectory-text")
+    variant = fmt.variant_of(geographic)
+    required = fmt.required(variant)
+    defaults = {role: i for i, role in enumerate(fmt.layout(variant))}
+    specs = tt.column_specs(path, columns, defaults, required, fmt.optional,
+                            fmt.alias_map(variant))
     numeric_positions = [s for s in specs.values() if isinstance(s, int)]
     table = tt.read_table(path, numeric_positions=numeric_positions, header=tt.header_needed(specs))
     index = tt.resolve_columns(table, specs)
+    tt.check_header(table, fmt.name, {r: index[r] for r in required}, variant=variant,
+                    explicit=columns is not None, key=key, angle_unit=unit, height_unit=hu,
+                    height_why=height_why, crs=crs)
     needed = max(index.values()) + 1
     values = tt.float_columns(table, {role: index[role] for role in required}, needed)
     if values.shape[0] < 2:
@@ -239,6 +260,9 @@ def read_trajectory_text(
                     line=int(table.line[bad[0]]),
                     column=index[role] + 1,
                 )
+    tt.check_limits(table, values, {role: index[role] for role in required})
+    if hu.metres != 1.0:
+        position[:, 2] *= hu.metres
     rph = to_radians(values[:, 4:7], unit)
     return ArrayTrajectory(
         path, "trajectory-text", times, position, rph, geographic, line=table.line.copy()
@@ -259,16 +283,24 @@ class Events:
     strip: np.ndarray | None = None
 
 
-def read_events(path: str | os.PathLike, strip_column: int | str | None = None) -> Events:
-    """Read an events file ``image_id time`` (+ optional strip column)."""
+def read_events(path: str | os.PathLike, strip_column: int | str | None = None,
+                key: str = "navigation.events") -> Events:
+    """Read an events file ``image_id time`` (+ optional strip column).
+
+    The header is checked against the ``events`` format, the times against its limit.
+    """
     path = os.fspath(path)
-    specs: dict[str, int | str] = {"image_id": 0, "time": 1}
+    fmt = formats.get("events")
+    specs: dict[str, int | str] = {role: i for i, role in enumerate(fmt.layout())}
     if strip_column is not None:
         specs["strip"] = strip_column
     table = tt.read_table(path, numeric_positions=[1], header=tt.header_needed(specs))
     index = tt.resolve_columns(table, specs)
+    tt.check_header(table, fmt.name, index, key=key)
     needed = max(index.values()) + 1
-    time_s = tt.float_columns(table, {"time": index["time"]}, needed)[:, 0]
+    time_s = tt.float_columns(table, {"time": index["time"]}, needed)
+    tt.check_limits(table, time_s, {"time": index["time"]})
+    time_s = time_s[:, 0]
     ids = tt.str_column(table, index["image_id"], "image_id", needed)
     tt.check_unique_ids(path, ids, table.line)
     strip = tt.str_column(table, index["strip"], "strip", needed) if "strip" in index else None
@@ -473,12 +505,20 @@ def read_trajectory(
     angle_unit: str = "deg",
     columns: Mapping[str, int | str] | None = None,
     geographic: bool = True,
+    height_unit: str | formats.HeightUnit = "m",
+    height_why: str | None = None,
+    key: str = "navigation",
+    crs: str | None = None,
 ) -> Trajectory:
-    """Read an ``sbet`` or ``trajectory-text`` trajectory."""
+    """Read an ``sbet`` or ``trajectory-text`` trajectory (an SBET's heights are metres)."""
     if format == "sbet":
+        if formats.height_unit(height_unit).metres != 1.0:
+            raise InputError(path, f"{key}.height_unit: an SBET's heights are metres, not "
+                                   f"{formats.height_unit(height_unit).name}")
         return read_sbet_trajectory(path)
     if format == "trajectory-text":
-        return read_trajectory_text(path, angle_unit, columns, geographic)
+        return read_trajectory_text(path, angle_unit, columns, geographic, height_unit,
+                                    height_why, key, crs)
     raise InputError(
         path,
         f"unknown trajectory format {format!r}; known formats: {', '.join(TRAJECTORY_FORMATS)}",
@@ -497,6 +537,10 @@ def load_trajectory_navigation(
     strip_column: int | str | None = None,
     max_gap_s: float | None = None,
     ellipsoid: Ellipsoid = WGS84,
+    height_unit: str | formats.HeightUnit = "m",
+    height_why: str | None = None,
+    key: str = "navigation",
+    crs: str | None = None,
 ) -> TrajectoryNavigationRecords:
     """Per-image navigation interpolated from a trajectory at the exposure events.
 
@@ -519,6 +563,10 @@ def load_trajectory_navigation(
         ``GAP_FACTOR`` median intervals).
     ellipsoid : Ellipsoid
         Of the trajectory's geographic CRS (radii for the Hermite rates).
+    height_unit, height_why, key, crs
+        The unit of the heights of a ``trajectory-text`` (returned in metres; an
+        SBET's are metres), where it comes from, the project section and the CRS,
+        for the messages.
 
     Returns
     -------
@@ -532,9 +580,10 @@ def load_trajectory_navigation(
             None, f"navigation.time_system: {time_system!r} is not one of {', '.join(TIME_SYSTEMS)}"
         )
     traj = read_trajectory(
-        trajectory_path, format, angle_unit, columns, True if format == "sbet" else geographic
+        trajectory_path, format, angle_unit, columns, True if format == "sbet" else geographic,
+        height_unit, height_why, key, crs,
     )
-    events = read_events(events_path, strip_column)
+    events = read_events(events_path, strip_column, f"{key}.events")
     t = events.time_s + float(time_offset_s)
     interval = median_interval(traj.time_s)
     gap = GAP_FACTOR * interval if max_gap_s is None else float(max_gap_s)
