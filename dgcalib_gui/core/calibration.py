@@ -165,6 +165,23 @@ def block_indices(block: np.ndarray | None, n: int) -> tuple[list[str], np.ndarr
     return block_ids, np.array([position[str(u)] for u in uniq], dtype=np.intp)[inv]
 
 
+def _unwrapped_by_strip(angles: np.ndarray, R_i: np.ndarray, candidate: np.ndarray,
+                        group: np.ndarray, n_groups: int) -> np.ndarray:
+    """Per-image angles for the outlier rule, unwrapped about their strip's mean.
+
+    A strip turned round (ex or ez near 180 deg) has angles on both sides of
+    +-180 deg; moved to within half a turn of the strip's chordal mean, the rule
+    sees them as one cluster. Nothing straddles +-180 deg when every angle is
+    within +-90 deg: then (any normal block) ``angles`` itself is returned and the
+    strip means are not computed.
+    """
+    if angles.size == 0 or max(angles.max(), -angles.min()) <= np.pi / 2:
+        return angles
+    sums, count = strips.rotation_sums(R_i, candidate, group, n_groups)
+    ref = matrix_to_xyz(boresight.chordal_of_sums(sums, count))
+    return diagnostics.unwrap_about(angles, ref[group])
+
+
 def assign_strips(obs: Observations, settings: StripSettings, warnings: list[str]):
     """Strip label per image and the strip ids in order.
 
@@ -295,30 +312,13 @@ def calibrate(
 
     step(0.6, "outliers")
     candidate = in_strip & ~exclude
-    # each strip's mean misalignment rotation (nine bincounts): the outlier rule
-    # sees angles that straddle +-180 deg (a strip turned round) as one cluster
-    sums, count = strips.rotation_sums(R_i, candidate, group, n_groups)
-    ref = matrix_to_xyz(boresight.chordal_of_sums(sums, count))
-    values = np.column_stack([diagnostics.unwrap_about(angles, ref[group]),
+    values = np.column_stack([_unwrapped_by_strip(angles, R_i, candidate, group, n_groups),
                               geometry.pc_residual_m])
     floor = np.array([ANGLE_SCALE_FLOOR_RAD] * 3 + [POSITION_SCALE_FLOOR_M] * 3)
     rule = flag_outliers(values, group, n_groups, candidate=candidate,
                          k=settings.k, scale_floor=floor, scale_from=image_enabled)
     outlier = rule.flagged & in_strip
     used_in_strip = in_strip & ~exclude & (~outlier | include)
-    dropped = candidate & ~used_in_strip  # the outliers: a few images
-    if dropped.any():
-        d_sums, d_count = strips.rotation_sums(R_i, dropped, group, n_groups)
-        sums, count = sums - d_sums, count - d_count
-
-    step(0.65, "plausibility")
-    assessment = assess_strips(
-        ctx, R_i, sums[:n_strips], count[:n_strips], used_in_strip, enabled_strip,
-        [str(s) for s in settings.strips.include], rule.scale[:3])
-    found += assessment.diagnostics
-    strip_on = enabled_strip & ~assessment.left_out  # gross strips out, like outliers
-    if assessment.left_out.any():
-        image_enabled = in_strip & strip_on[group]
     used = used_in_strip & image_enabled
 
     step(0.7, "block and strip estimates")
@@ -337,6 +337,26 @@ def calibrate(
     if len(block_ids) > 1:
         tasks.append(estimate_of(sel, block_index, len(block_ids)))
     block, per_strip, *by_block = parallel.run(*tasks)
+
+    # whole strips far off the others: found from the strips' mean rotations; when
+    # one is left out (rare) the block estimates are made again without it
+    strip_R = per_strip.R[:n_strips]
+    if settings.method != "iterated":  # its fixed point is the chordal mean; this is not
+        S, c = strips.rotation_sums(R_i, used_in_strip, group, n_groups)
+        strip_R = boresight.chordal_of_sums(S, c)[:n_strips]
+    assessment = assess_strips(
+        ctx, R_i, strip_R, per_strip.n[:n_strips], used_in_strip, enabled_strip,
+        [str(s) for s in settings.strips.include], rule.scale[:3])
+    found += assessment.diagnostics
+    strip_on = enabled_strip & ~assessment.left_out  # gross strips out, like outliers
+    if assessment.left_out.any():
+        image_enabled = in_strip & strip_on[group]
+        used = used_in_strip & image_enabled
+        sel = np.flatnonzero(used)
+        tasks = [estimate_of(sel, np.zeros(n, np.intp), 1)]
+        if len(block_ids) > 1:
+            tasks.append(estimate_of(sel, block_index, len(block_ids)))
+        block, *by_block = parallel.run(*tasks)
     pc_mean, pc_std, _ = boresight.grouped_mean_std(geometry.pc_residual_m[sel_s],
                                                     group[sel_s], max(n_strips, 1))
     heading = strips.mean_heading_deg(obs.nav_rph_rad[in_strip, 2], group[in_strip],

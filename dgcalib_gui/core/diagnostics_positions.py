@@ -40,9 +40,11 @@ from .strips import strip_velocity
 def check_positions(ctx: RunContext) -> list[Diagnostic]:
     """AT and navigation projection centres against a GNSS error (section a).
 
-    Every run: the horizontal and vertical medians of ``PC_nav - PC_AT`` (one
-    ``hypot`` and one partition). Only when they are over the thresholds, per
-    block, the hypotheses.
+    Every run: the horizontal and vertical medians of ``PC_nav - PC_AT`` over a
+    systematic sample of at most :data:`SAMPLE` images (every k-th: a fraction
+    of a millisecond for any block). Only when the sample's medians are over
+    half the thresholds, the exact medians per block, and over the thresholds
+    the hypotheses.
 
     Raises
     ------
@@ -51,26 +53,31 @@ def check_positions(ctx: RunContext) -> list[Diagnostic]:
         hypothesis that fits decisively.
     """
     r = ctx.geometry.pc_residual_m
-    if r.shape[0] == 0:
+    n = r.shape[0]
+    if n == 0:
         return []
-    hv = np.column_stack([np.hypot(r[:, 0], r[:, 1]), r[:, 2]])
-    finite = np.isfinite(hv).all(axis=1)
-    if not finite.all():
-        hv = hv[finite]
+    sample = r[::max(1, n // SAMPLE)]
+    hv = np.column_stack([np.hypot(sample[:, 0], sample[:, 1]), sample[:, 2]])
+    hv = hv[np.isfinite(hv).all(axis=1)]
     if hv.shape[0] == 0:
         return []
     med = median_columns(hv)
-    if med[0] <= POSITIONS_HORIZONTAL_M and abs(med[1]) <= POSITIONS_VERTICAL_M:
+    if med[0] <= 0.5 * POSITIONS_HORIZONTAL_M and abs(med[1]) <= 0.5 * POSITIONS_VERTICAL_M:
         return []
     out = []
+    finite = np.isfinite(r).all(axis=1)
     for b in range(len(ctx.block_ids)):
-        rows = np.flatnonzero((ctx.block_index == b) & np.isfinite(r).all(axis=1))
+        rows = np.flatnonzero((ctx.block_index == b) & finite)
         if rows.size:
             out += _block_positions(ctx, b, rows)
     return out
 
 
-def _horizontalmedian_of(d_ecef: np.ndarray, lat: np.ndarray, lon: np.ndarray) -> float:
+#: Images of the every-run sample of the positions check.
+SAMPLE = 4096
+
+
+def _horizontal_median(d_ecef: np.ndarray, lat: np.ndarray, lon: np.ndarray) -> float:
     enu = np.einsum("nji,nj->ni", enu_to_ecef_matrix(lat, lon), d_ecef)
     return median_of(np.hypot(enu[:, 0], enu[:, 1]))
 
@@ -92,7 +99,7 @@ def _swap_hypotheses(ctx: RunContext, b: int, rows: np.ndarray):
         p2 = geodetic_to_ecef(llh2[:, 0], llh2[:, 1], llh2[:, 2], chain.ell) + np.einsum(
             "nij,nj->ni", enu_to_ecef_matrix(llh2[:, 0], llh2[:, 1]), lever_enu)
         out.append((f"the navigation {what} swapped",
-                    _horizontalmedian_of(p2 - pc_at, llh2[:, 0], llh2[:, 1]),
+                    _horizontal_median(p2 - pc_at, llh2[:, 0], llh2[:, 1]),
                     f"the order of the navigation {columns} columns "
                     f"({ctx.key(b, 'navigation.columns')})"))
     try:
@@ -104,7 +111,7 @@ def _swap_hypotheses(ctx: RunContext, b: int, rows: np.ndarray):
     if at2 is not None and np.isfinite(at2).all():
         what = "X and Y (easting and northing)" if chain.grid is not None else "x and y"
         out.append((f"the AT {what} swapped",
-                    _horizontalmedian_of(geo.pc_nav_ecef_m[rows] - at2, llh[:, 0], llh[:, 1]),
+                    _horizontal_median(geo.pc_nav_ecef_m[rows] - at2, llh[:, 0], llh[:, 1]),
                     f"the order of the AT X and Y columns ({ctx.key(b, 'at.columns')})"))
     return out
 
@@ -277,8 +284,9 @@ def _block_positions(ctx: RunContext, b: int, rows: np.ndarray) -> list[Diagnost
             notes.append(f"the height difference is nearly constant ({v_now:+.1f} m, robust "
                          "scatter " f"{mad:.2f} m): heights above the geoid (orthometric) in one "
                          "file and ellipsoidal in the other? (geoid undulations are -106 to +85 m)")
-    apart = (f"{m_text(h_now)} apart horizontally and {'+' if v_now >= 0 else '-'}{m_text(v_now)} "
-             f"vertically (medians over {rows.size} images)")
+    sign = "+" if v_now >= 0 else "-"
+    apart = (f"{m_text(h_now)} apart horizontally and {sign}{m_text(v_now)} vertically"
+             f" (medians over {rows.size} images)")
     causes = ("the navigation CRS and column order (navigation.crs, navigation.columns), the "
               "height datum (ellipsoidal heights, not geoid), the lever arms (lever_arm), the "
               "event times (navigation.time_offset_s)")

@@ -79,18 +79,22 @@ def strip_spread(R_i: np.ndarray, group: np.ndarray, n_groups: int) -> float:
     return float(rotation_angle_between(C, mean).max()) if C.shape[0] else 0.0
 
 
-def assess_strips(ctx: RunContext, R_i: np.ndarray, sums: np.ndarray, count: np.ndarray,
+def assess_strips(ctx: RunContext, R_i: np.ndarray, strip_R: np.ndarray, count: np.ndarray,
                   used_in_strip: np.ndarray, enabled_strip: np.ndarray, include: list[str],
                   angle_scale_rad: np.ndarray) -> StripAssessment:
     """Which strips are gross, and (when something is implausible) the hypotheses.
+
+    Every run: the image-weighted medoid of the strips' mean rotations, the
+    weighted chordal mean of the strips near it (the centre), the angle of each
+    strip from it; all on ``S`` rotations, nothing per image.
 
     Parameters
     ----------
     R_i : (N, 3, 3) ndarray
         Per-image misalignments.
-    sums, count : (S, 3, 3), (S,) ndarray
-        :func:`~dgcalib_gui.core.strips.rotation_sums` of ``R_i`` over
-        ``used_in_strip``.
+    strip_R, count : (S, 3, 3), (S,) ndarray
+        Each strip's mean misalignment rotation (its chordal mean, the iterated
+        estimate's fixed point) over ``used_in_strip``, and its number of images.
     used_in_strip : (N,) ndarray of bool
     enabled_strip : (S,) ndarray of bool
         Strips the project has on (disabled strips are out already).
@@ -111,14 +115,15 @@ def assess_strips(ctx: RunContext, R_i: np.ndarray, sums: np.ndarray, count: np.
     if not has.any():
         return StripAssessment(np.full(n_s, np.nan), none, none.copy(), none.copy(), 0.0,
                                np.eye(3))
-    C = chordal_of_sums(sums, count)
+    C = np.where(has[:, None, None], strip_R, np.eye(3))  # (no NaN of empty strips)
+    weighted = C * w[:, None, None].astype(float)
     medoid = rotation_medoid(C, w)
     gross_rad = np.radians(GROSS_STRIP_DEG)
     near = has & (rotation_angle_between(C, C[medoid]) <= gross_rad)
-    centre = _chordal_one(sums[near].sum(axis=0), int(w[near].sum()))
+    centre = _chordal_one(weighted[near].sum(axis=0), int(w[near].sum()))
     off = np.full(n_s, np.nan)
     off[has] = rotation_angle_between(C[has], centre)
-    mean_all = _chordal_one(sums[has].sum(axis=0), int(w.sum()))
+    mean_all = _chordal_one(weighted[has].sum(axis=0), int(w.sum()))
     spread = float(rotation_angle_between(C[has], mean_all).max())
     scale = float(np.nanmax(angle_scale_rad)) if np.isfinite(angle_scale_rad).any() else 0.0
     implausible = (max(spread, float(np.nanmax(off))) > np.radians(SPREAD_DEG)

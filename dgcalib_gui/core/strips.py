@@ -156,17 +156,17 @@ def rotation_angle_between(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 #: At most this many strips (the largest) enter the medoid's pairwise distances.
-MEDOID_MAX_STRIPS = 400
+MEDOID_MAX_STRIPS = 200
 
 
 def rotation_medoid(C: np.ndarray, weight: np.ndarray) -> int:
     """Index of the weighted medoid of the rotations ``C`` ``(G, 3, 3)``.
 
-    The rotation whose image-weighted sum of angles to the others is smallest:
-    a centre that a minority of strips far off (even by 180 degrees) cannot
-    move. Among at most :data:`MEDOID_MAX_STRIPS` strips, the ones with the
-    largest weight (``k^2`` distances from one ``(k, 9) @ (9, k)`` product).
-    Strips of weight 0 are never chosen; -1 when every weight is 0.
+    The rotation whose weighted sum of chordal distances ``|C_i - C_j|_F`` to the
+    others is smallest: a centre that a minority of strips far off (even by 180
+    degrees) cannot move. Among at most :data:`MEDOID_MAX_STRIPS` strips, the ones
+    with the largest weight (``k^2`` distances from one ``(k, 9) @ (9, k)``
+    product). Strips of weight 0 are never chosen; -1 when every weight is 0.
     """
     idx = np.flatnonzero(weight > 0)
     if idx.size == 0:
@@ -174,9 +174,8 @@ def rotation_medoid(C: np.ndarray, weight: np.ndarray) -> int:
     if idx.size > MEDOID_MAX_STRIPS:
         idx = idx[np.argsort(-weight[idx], kind="stable")[:MEDOID_MAX_STRIPS]]
     X = C[idx].reshape(idx.size, 9)
-    d2 = np.clip(6.0 - 2.0 * (X @ X.T), 0.0, 8.0)  # |A - B|_F^2 = 6 - 2 tr(A^T B)
-    theta = 2.0 * np.arcsin(np.sqrt(d2 / 8.0))
-    return int(idx[np.argmin(theta @ weight[idx].astype(float))])
+    chord = np.sqrt(np.clip(6.0 - 2.0 * (X @ X.T), 0.0, 8.0))  # |A - B|^2 = 6 - 2 tr(A^T B)
+    return int(idx[np.argmin(chord @ weight[idx].astype(float))])
 
 
 def strip_velocity(position_m: np.ndarray, time_s: np.ndarray, group: np.ndarray,
