@@ -21,7 +21,8 @@ from pathlib import Path
 
 import pytest
 from conftest import slow_calibrate
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QEvent, Qt
+from PySide6.QtWidgets import QApplication
 
 from dgcalib_gui.errors import InputError
 from dgcalib_gui.gui import worker
@@ -135,6 +136,7 @@ def test_crash_then_the_next_open_offers_the_recovery_copy(qtbot, dialogs, proje
     # the crash: the window goes without closeEvent (no save, no discard)
     crashed.runner.abandon()
     crashed.deleteLater()
+    QApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)  # gone, as in a crash
     assert side.exists() and project_path.read_bytes() == before
 
     window = new_window(qtbot)

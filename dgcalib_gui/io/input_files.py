@@ -70,12 +70,23 @@ def _size(n: int) -> str:
     return f"{n} bytes"
 
 
-def read_text(path: str | os.PathLike, what: str, max_bytes: int = MAX_JSON_BYTES) -> str:
-    """The UTF-8 text (a BOM dropped) of a small input after :func:`regular_file`."""
+def read_bytes(path: str | os.PathLike, what: str, max_bytes: int = MAX_JSON_BYTES) -> bytes:
+    """The bytes of a small input after :func:`regular_file`."""
     regular_file(path, what, max_bytes)
     try:
-        return Path(path).read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InputError(path, f"not a UTF-8 text file ({exc.reason})") from None
+        return Path(path).read_bytes()
     except OSError as exc:
         raise InputError(path, f"cannot read: {exc.strerror or exc}") from None
+
+
+def decode_utf8(path: str | os.PathLike, data: bytes) -> str:
+    """UTF-8 text, a byte-order mark dropped; :class:`InputError` otherwise."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(path, f"not a UTF-8 text file ({exc.reason})") from None
+
+
+def read_text(path: str | os.PathLike, what: str, max_bytes: int = MAX_JSON_BYTES) -> str:
+    """The UTF-8 text (a BOM dropped) of a small input after :func:`regular_file`."""
+    return decode_utf8(path, read_bytes(path, what, max_bytes))

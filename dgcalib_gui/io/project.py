@@ -9,6 +9,7 @@ kept as it was read, and defaults are applied when the settings are read
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -25,7 +26,7 @@ from ..core.system import SystemSettings
 from ..errors import InputError
 from . import schema
 from .atomic import atomic_write_text
-from .input_files import read_text
+from .input_files import decode_utf8, read_bytes
 
 FORMAT_VERSION = 1
 PROJECT_SUFFIX = ".dgcal"
@@ -113,13 +114,19 @@ class Project:
     def __init__(self, data: dict, path: str | os.PathLike | None = None) -> None:
         self.data = data
         self.path = None if path is None else Path(path)
+        #: SHA-256 of the file as last read or written (None: not from a file); the
+        #: recovery copy records it to see whether the file changed since
+        self.source_sha256: str | None = None
 
     # ---- loading and saving -------------------------------------------------
     @classmethod
     def load(cls, path: str | os.PathLike) -> Project:
         """Read and validate a project file; :class:`InputError` on any problem."""
         path = Path(path)
-        return cls.from_json(read_text(path, "project file"), path)
+        raw = read_bytes(path, "project file")
+        project = cls.from_json(decode_utf8(path, raw), path)
+        project.source_sha256 = hashlib.sha256(raw).hexdigest()
+        return project
 
     @classmethod
     def from_json(cls, text: str, path: str | os.PathLike | None = None) -> Project:
@@ -138,8 +145,10 @@ class Project:
             raise ValueError("no path to save the project to")
         if self.path is not None and target.resolve().parent != self.path.resolve().parent:
             self._rebase_paths(target)
-        atomic_write_text(target, self.to_json(), allow=self.path)
+        text = self.to_json()
+        atomic_write_text(target, text, allow=self.path)
         self.path = target
+        self.source_sha256 = hashlib.sha256(text.encode("utf-8")).hexdigest()
 
     def _rebase_paths(self, target: Path) -> None:
         """Keep relative input paths pointing at the same files after Save As."""
@@ -176,7 +185,9 @@ class Project:
                 if isinstance(s, dict)]
 
     def copy(self) -> Project:
-        return Project(copy.deepcopy(self.data), self.path)
+        other = Project(copy.deepcopy(self.data), self.path)
+        other.source_sha256 = self.source_sha256
+        return other
 
     # ---- validation ----------------------------------------------------------
     def _fail(self, message: str) -> InputError:
