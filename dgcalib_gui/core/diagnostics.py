@@ -147,6 +147,9 @@ class BlockInputs:
         ``text``, ``sbet``, ``trajectory-text``.
     time_offset_s : float
         ``navigation.time_offset_s`` (events of a trajectory).
+    key_prefix : str
+        Prefix of the block's keys in messages (``"blocks[1]."``); ``""`` for the
+        one-block shorthand.
     """
 
     at_angle_unit: str = "deg"
@@ -154,6 +157,7 @@ class BlockInputs:
     nav_crs: str = "EPSG:4979"
     nav_format: str = "text"
     time_offset_s: float = 0.0
+    key_prefix: str = ""
 
 
 @dataclass
@@ -161,6 +165,23 @@ class InputDescription:
     """Per block id, what the project claims about the inputs."""
 
     blocks: dict[str, BlockInputs] = field(default_factory=dict)
+
+    @classmethod
+    def of_blocks(cls, blocks) -> InputDescription:
+        """From a project's blocks (``io.project.Block``: ``id``, ``prefix``, ``at`` and
+        ``navigation`` dicts with their defaults applied); an SBET fixes its unit."""
+        out = {}
+        for b in blocks:
+            at, nav = b.at, b.navigation
+            out[str(b.id)] = BlockInputs(
+                at_angle_unit=str(at.get("angle_unit") or "deg"),
+                nav_angle_unit=(None if nav.get("format") == "sbet"
+                                else str(nav.get("angle_unit") or "deg")),
+                nav_crs=str(nav.get("crs") or "EPSG:4979"),
+                nav_format=str(nav.get("format") or "text"),
+                time_offset_s=float(nav.get("time_offset_s") or 0.0),
+                key_prefix=str(getattr(b, "prefix", "") or ""))
+        return cls(out)
 
     def for_block(self, block_id: str) -> BlockInputs:
         """The block's entry; the only entry of a one-block description; else the defaults."""
@@ -194,7 +215,11 @@ class RunContext:
         return f"block {self.block_ids[b]}: " if len(self.block_ids) > 1 else ""
 
     def key(self, b: int, key: str) -> str:
-        return f"{key} of block {self.block_ids[b]}" if len(self.block_ids) > 1 else key
+        """A block's project key as the user writes it (``blocks[1].navigation.crs``)."""
+        prefix = self.block_inputs(b).key_prefix
+        if prefix or len(self.block_ids) == 1:
+            return prefix + key
+        return f"{key} of block {self.block_ids[b]}"
 
 
 def deg_text(rad: float) -> str:

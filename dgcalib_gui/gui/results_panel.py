@@ -10,10 +10,12 @@ from __future__ import annotations
 import functools
 import math
 import re
+from html import escape
 
 import numpy as np
 from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt
 from PySide6.QtGui import (
+    QColor,
     QFont,
     QFontDatabase,
     QKeySequence,
@@ -45,6 +47,29 @@ STRIP_COLUMNS = ("Strip", "On", "Dir", "n", "Used", "ex [°]", "ey [°]", "ez [�
 BLOCK_COLUMNS = ("Block", "n", "Used", "ex [°]", "ey [°]", "ez [°]", "σex [°]", "σey [°]",
                  "σez [°]", "terrain [m]", "H above ground [m]")
 SORT_ROLE = Qt.ItemDataRole.UserRole + 1
+#: Text of the strip table's "On" column and its sort order.
+STATE_ORDER = {"no": 0, "gross": 1, "forced": 2, "yes": 3}
+GROSS_COLOR = QColor("#B00020")
+WARNING_COLOR = "#B35900"
+
+
+def strip_state(st) -> str:
+    """``yes``, ``no`` (disabled), ``gross`` (far off the others: left out), ``forced``."""
+    if not st.enabled:
+        return "no"
+    if getattr(st, "forced", False):
+        return "forced"
+    return "gross" if getattr(st, "gross", False) else "yes"
+
+
+def diagnostics_html(diagnostics: list) -> str:
+    """The diagnostics as rich text: each finding, then what to check."""
+    items = []
+    for d in diagnostics:
+        color = "#C00000" if d.severity == "error" else WARNING_COLOR
+        items.append(f"<li><span style='color:{color}'><b>{escape(d.code)}</b>: "
+                     f"{escape(d.message)}</span><br><i>check:</i> {escape(d.check)}</li>")
+    return "<ul style='margin-left: 0px; -qt-list-indent: 1;'>" + "".join(items) + "</ul>"
 
 
 def fmt(x: float, digits: int = 6) -> str:
@@ -109,7 +134,8 @@ class StripTableModel(QAbstractTableModel):
         if col == 0:
             return st.id, natural_key(st.id)
         if col == 1:
-            return ("yes" if st.enabled else "no"), int(st.enabled)
+            state = strip_state(st)
+            return state, STATE_ORDER[state]
         if col == 2:
             return compass(st.heading_deg), st.heading_deg
         if col == 3:
@@ -136,8 +162,15 @@ class StripTableModel(QAbstractTableModel):
             return self._value(st, col)[1]
         if role == Qt.ItemDataRole.TextAlignmentRole and col >= 3:
             return int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
-        if role == Qt.ItemDataRole.ForegroundRole and not st.enabled:
-            return Qt.GlobalColor.gray
+        if role == Qt.ItemDataRole.ForegroundRole:
+            if not st.enabled:
+                return Qt.GlobalColor.gray
+            if getattr(st, "gross", False):
+                return GROSS_COLOR
+        if role == Qt.ItemDataRole.ToolTipRole and getattr(st, "gross", False):
+            return (f"strip {st.id} is {st.off_deg:.1f}° off the other strips: "
+                    + ("forced into the block estimate (strips.include)" if st.forced
+                       else "left out of the block estimate and the system calibration"))
         return None
 
 
@@ -212,6 +245,17 @@ class ResultsPanel(QWidget):
         self.counts_label = QLabel("No calibration yet: Calibration > Run (F5).")
         self.counts_label.setWordWrap(True)
         self.counts_label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        # the plausibility diagnostics of the result (hidden when there are none)
+        self.diagnostics_box = QGroupBox("Diagnostics")
+        self.diagnostics_box.setStyleSheet(f"QGroupBox {{ color: {WARNING_COLOR}; }}")
+        self.diagnostics_text = QTextBrowser()
+        self.diagnostics_text.setOpenLinks(False)
+        self.diagnostics_text.setMaximumHeight(140)
+        box_layout = QVBoxLayout(self.diagnostics_box)
+        box_layout.setContentsMargins(4, 4, 4, 4)
+        box_layout.addWidget(self.diagnostics_text)
+        self.diagnostics_box.setVisible(False)
+        self.diagnostics: list = []
 
         self.strip_model = StripTableModel(self)
         self.table = CopyableTableView()
@@ -241,6 +285,7 @@ class ResultsPanel(QWidget):
         layout.setContentsMargins(4, 4, 4, 4)
         layout.addWidget(box)
         layout.addWidget(self.counts_label)
+        layout.addWidget(self.diagnostics_box)
         layout.addWidget(self.tabs, 1)
 
     def clear(self) -> None:
@@ -248,6 +293,7 @@ class ResultsPanel(QWidget):
             label.setText("–")
         self.method_label.setText("")
         self.counts_label.setText("No calibration yet: Calibration > Run (F5).")
+        self.set_diagnostics([])
         self.strip_model.set_strips([])
         self.block_model.setRowCount(0)
         self.system_text.clear()
@@ -266,16 +312,24 @@ class ResultsPanel(QWidget):
             f"<b style='color:#E41A1C'>{result.n_outliers}</b> outliers, "
             f"<b>{int(result.excluded.sum())}</b> excluded; unmatched: "
             f"{len(unmatched[0])} AT only, {len(unmatched[1])} navigation only")
+        self.set_diagnostics(getattr(result, "diagnostics", None) or [])
         self._fill_strips(result)
         self._fill_blocks(result)
         self.set_system(result)
         self.tabs.setTabText(1, f"Blocks ({len(result.blocks)})")
 
+    def set_diagnostics(self, diagnostics: list) -> None:
+        """Show the result's diagnostics (the box is hidden when there are none)."""
+        self.diagnostics = list(diagnostics)
+        self.diagnostics_box.setTitle(f"Diagnostics ({len(self.diagnostics)})")
+        self.diagnostics_text.setHtml(diagnostics_html(self.diagnostics))
+        self.diagnostics_box.setVisible(bool(self.diagnostics))
+
     def _fill_strips(self, result: CalibrationResult) -> None:
         first = self.strip_model.rowCount() == 0
         self.strip_model.set_strips(result.strips)  # keeps its sort order
         if first:  # widths once: reruns keep them
-            fit_columns(self.table, ["1:10000/100", "yes", "NNW", "00000", "00000"]
+            fit_columns(self.table, ["1:10000/100", "forced", "NNW", "00000", "00000"]
                         + ["-000.000000"] * 6 + ["-000.000"] * 3)
 
     def _fill_blocks(self, result: CalibrationResult) -> None:

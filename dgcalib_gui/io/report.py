@@ -170,8 +170,7 @@ def _strips(calib: dict) -> str:
         pc = s.get("pc_mean_m") or [None] * 3
         sd = s.get("pc_std_m") or [None] * 3
         h = s.get("heading_deg")
-        rows.append([escape(str(s["id"])), escape(str(s.get("block", ""))),
-                     "yes" if s.get("enabled") else "<b>no</b>",
+        rows.append([escape(str(s["id"])), escape(str(s.get("block", ""))), _strip_state(s),
                      compass(h) if h is not None else "&ndash;", str(s["n_images"]),
                      str(s["n_used"]), _n(s.get("ex_deg")), _n(s.get("ey_deg")),
                      _n(s.get("ez_deg")), _n(sg[0]), _n(sg[1]), _n(sg[2]),
@@ -182,6 +181,41 @@ def _strips(calib: dict) -> str:
                    "std U"], rows, "strip-table", 4) + \
         "<p class='small'>Angles in degrees; s_x, s_y, s_z: strip means of PC_nav - PC_AT " \
         "(dE, dN, dU), with their standard deviations.</p>"
+
+
+def _strip_state(s: dict) -> str:
+    """The strip table's "on" cell: yes, no (disabled), gross (left out) or forced."""
+    if not s.get("enabled"):
+        return "<b>no</b>"
+    off = s.get("off_deg")
+    title = f' title="{off:.1f} deg off the other strips"' if isinstance(off, float) else ""
+    if s.get("forced"):
+        return f'<span class="bad"{title}>forced</span>'
+    return f'<span class="bad"{title}>gross</span>' if s.get("gross") else "yes"
+
+
+def _warnings(calib: dict, extra: list[str] | None) -> str:
+    """The diagnostics (finding and what to check, as a table), then the other warnings.
+
+    A diagnostic's text is also among the calibration file's ``warnings``
+    (``"message; check: check"``); it is listed once, in the table.
+    """
+    diags = [d for d in calib.get("diagnostics") or [] if isinstance(d, dict)]
+    shown = {f"{d.get('message')}; check: {d.get('check')}" if d.get("check")
+             else str(d.get("message")) for d in diags}
+    others = [w for w in list(calib.get("warnings") or []) + list(extra or [])
+              if w not in shown]
+    out = ""
+    if diags:
+        out += "<h3>Diagnostics</h3>" + _table(
+            ["severity", "code", "finding", "what to check"],
+            [[escape(str(d.get("severity", "warning"))), f"<code>{escape(str(d.get('code')))}"
+              "</code>", escape(str(d.get("message"))), escape(str(d.get("check") or ""))]
+             for d in diags], "diagnostics-table", 99)
+    if others:
+        out += ("<h3>Other warnings</h3>" if diags else "") + \
+            "<ul>" + "".join(f"<li>{escape(w)}</li>" for w in others) + "</ul>"
+    return out or "<p>None.</p>"
 
 
 def _system(calib: dict) -> str:
@@ -320,9 +354,7 @@ def report_html(calibration: dict, project=None, checks: list[GeorefCheck] | Non
             ["report written", escape(now)]]
     if project is not None and project.path is not None:
         proj.insert(1, ["project file", escape(str(project.path))])
-    all_warnings = list(c.get("warnings") or []) + list(warnings or [])
-    warn = ("<ul>" + "".join(f"<li>{escape(w)}</li>" for w in all_warnings) + "</ul>"
-            if all_warnings else "<p>None.</p>")
+    warn = _warnings(c, warnings)
     soft = (f"<p>Report: {escape(SOFTWARE)}, {escape(now)}. Calibration: "
             f"{escape(str(c.get('software', '')))}, {escape(str(c.get('created', '')))}, "
             f"format version {escape(str(c.get('dgcalib_calibration')))}.</p>")

@@ -14,8 +14,23 @@ def _f(x: float, width: int = 10, digits: int = 6) -> str:
     return f"{x:{width}.{digits}f}" if math.isfinite(x) else f"{'-':>{width}}"
 
 
+def strip_state(st) -> str:
+    """``y``, ``n`` (disabled), ``gross`` (far off the others: left out) or ``forced``."""
+    if not st.enabled:
+        return "n"
+    if getattr(st, "forced", False):
+        return "forced"
+    return "gross" if getattr(st, "gross", False) else "y"
+
+
 def summary_lines(result: CalibrationResult, unmatched: tuple[list, list] = ([], [])) -> list[str]:
-    """Block estimate, one row per strip, counts: a short table in degrees and metres."""
+    """Block estimate, one row per strip, counts: a short table in degrees and metres.
+
+    The strip table's ``on`` column says ``gross`` for a strip left out as far off
+    the others (``forced`` when ``strips.include`` keeps it in); the diagnostics
+    follow as ``warning: ...`` lines (each is in ``result.warnings``), and a note
+    under the table names the gross strips.
+    """
     b = np.degrees(result.block_angles_rad)
     s = np.degrees(result.block_sigma_rad)
     lines = [
@@ -24,17 +39,23 @@ def summary_lines(result: CalibrationResult, unmatched: tuple[list, list] = ([],
         f"  {'block':8}{_f(b[0])} {_f(b[1])} {_f(b[2])}   ({result.block_n_used} images)",
         f"  {'sigma':8}{_f(s[0])} {_f(s[1])} {_f(s[2])}",
         "",
-        f"  {'strip':8}{'on':>3} {'dir':>4} {'n':>5} {'used':>5} {'ex':>10} {'ey':>10} "
+        f"  {'strip':8}{'on':>6} {'dir':>4} {'n':>5} {'used':>5} {'ex':>10} {'ey':>10} "
         f"{'ez':>10} {'sx_m':>7} {'sy_m':>7} {'sz_m':>7}",
     ]
     for st in result.strips:
         a = np.degrees(st.angles_rad)
         pc = st.pc_mean_m
         lines.append(
-            f"  {st.id:8}{'y' if st.enabled else 'n':>3} {compass(st.heading_deg):>4} "
+            f"  {st.id:8}{strip_state(st):>6} {compass(st.heading_deg):>4} "
             f"{st.n_images:5d} {st.n_used:5d} {_f(a[0])} {_f(a[1])} {_f(a[2])} "
             f"{_f(pc[0], 7, 3)} {_f(pc[1], 7, 3)} {_f(pc[2], 7, 3)}"
         )
+    gross = [st for st in result.strips if getattr(st, "gross", False) and st.enabled]
+    if gross:
+        lines += ["", "  gross: " + "; ".join(
+            f"strip {st.id} {st.off_deg:.1f} deg off the others, "
+            + ("forced in (strips.include)" if st.forced else "left out of the block estimate")
+            for st in gross[:10]) + ("; ..." if len(gross) > 10 else "")]
     if len(result.blocks) > 1:
         lines += ["", f"  {'block':12}{'n':>5} {'used':>5} {'ex':>10} {'ey':>10} {'ez':>10}"
                       f" {'sigma (ex, ey, ez)':>26}"]
