@@ -25,7 +25,7 @@ from navigation; it is reported (``ExteriorOrientation.notes``): use ``c + dc``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -59,6 +59,10 @@ class CalibrationParameters:
 
     ``lever_m`` is ``l_cam - l_gnss`` as given; ``lever_correction_m`` the estimated
     ``dl`` (zero where not determinable or not estimated). Angles in radians.
+    ``lever_camera_m`` / ``lever_gnss_m`` are the lever arms as the file gives them
+    (None: not in the file, zero in ``lever_m``) and ``mounting_given`` whether it
+    gives the mounting (else ``mounting`` is the default ``diag(1, -1, -1)``): a
+    boresight-only certificate gets the project's (:meth:`with_installation`).
     """
 
     mounting: np.ndarray                       # (3, 3)
@@ -75,21 +79,48 @@ class CalibrationParameters:
     strip_of_image: dict[str, str] = field(default_factory=dict)
     block_boresight_rad: dict[str, np.ndarray] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    lever_camera_m: np.ndarray | None = None
+    lever_gnss_m: np.ndarray | None = None
+    mounting_given: bool = True
+
+    def with_installation(self, camera_m=None, gnss_m=None, mounting=None,
+                          ) -> CalibrationParameters:
+        """A copy with the lever arms and mounting the file does not give set (values
+        the file gives are kept)."""
+        cam = self.lever_camera_m if self.lever_camera_m is not None else camera_m
+        gnss = self.lever_gnss_m if self.lever_gnss_m is not None else gnss_m
+        cam = None if cam is None else np.asarray(cam, float)
+        gnss = None if gnss is None else np.asarray(gnss, float)
+        keep = self.mounting_given or mounting is None
+        return replace(
+            self, lever_camera_m=cam, lever_gnss_m=gnss,
+            lever_m=(np.zeros(3) if cam is None else cam) - (
+                np.zeros(3) if gnss is None else gnss),
+            mounting=self.mounting if keep else np.asarray(mounting, float),
+            mounting_given=self.mounting_given or mounting is not None,
+            notes=list(self.notes))
 
     @classmethod
-    def from_dict(cls, calib: dict) -> CalibrationParameters:
-        """From the content of a calibration file (``calibration_to_dict``)."""
+    def from_dict(cls, calib: dict, source=None) -> CalibrationParameters:
+        """From the content of a calibration file (``calibration_to_dict``, or one read
+        by ``read_calibration``), checked by
+        :func:`dgcalib_gui.io.calibration_schema.validate_calibration` first
+        (``InputError`` naming ``source`` and the key path)."""
+        from ..io.calibration_schema import validate_calibration
+
+        validate_calibration(calib, source)
         notes: list[str] = []
-        bs = calib.get("boresight") or {}
-        angles = [bs.get(k) for k in ("ex_deg", "ey_deg", "ez_deg")]
-        if any(a is None for a in angles):
-            raise ValueError("the calibration has no boresight (ex_deg, ey_deg, ez_deg)")
+        bs = calib["boresight"]
+        angles = [bs[k] for k in ("ex_deg", "ey_deg", "ez_deg")]
         sig = [s if s is not None else math.nan for s in (bs.get("sigma_deg") or [None] * 3)]
         if not all(math.isfinite(s) for s in sig):
-            notes.append("boresight sigma unknown: not propagated")
+            notes.append("boresight sigma unknown: not propagated (the accuracies leave it "
+                         "out)")
         lever = calib.get("lever_arm") or {}
-        l_cam = np.asarray(lever.get("camera_m", [0, 0, 0]), float)
-        l_gnss = np.asarray(lever.get("gnss_antenna_m", [0, 0, 0]), float)
+        l_cam = lever.get("camera_m")
+        l_gnss = lever.get("gnss_antenna_m")
+        l_cam = None if l_cam is None else np.asarray(l_cam, float)
+        l_gnss = None if l_gnss is None else np.asarray(l_gnss, float)
         dl = np.zeros(3)
         dl_sig = np.zeros(3)
         det = np.zeros(3, bool)
@@ -104,37 +135,70 @@ class CalibrationParameters:
             if missing:
                 notes.append("lever-arm correction not determinable in "
                              + ", ".join(missing) + ": the given lever arm is used there")
-        shifts: dict[str, Shift] = {}
         model = system.get("shift_model") or "none"
-        images = calib.get("images") or []
-        strip_of = {str(im["id"]): str(im.get("strip", "")) for im in images}
+        ids, strips, times, used = _image_columns(calib.get("images"))
+        shifts: dict[str, Shift] = {}
+        unknown: list[str] = []
         for sh in system.get("shifts") or []:
+            sid = str(sh["id"])
+            if any(v is None for v in sh["value_m"]):
+                unknown.append(sid)
+                continue
             drift = sh.get("drift_m_per_h")
             t_ref = None
             if drift is not None:
-                t = [im["time"] for im in images if im.get("strip") == sh["id"]
-                     and im.get("used") and im.get("time") is not None]
-                t_ref = float(np.mean(t)) if t else None
-            shifts[str(sh["id"])] = Shift(
-                np.asarray(sh["value_m"], float),
-                np.nan_to_num(np.asarray([math.nan if v is None else v
-                                          for v in sh["sigma_m"]], float)),
-                None if drift is None else np.asarray(drift, float),
-                None if sh.get("drift_sigma_m_per_h") is None
-                else np.asarray(sh["drift_sigma_m_per_h"], float), t_ref)
+                m = (strips == sid) & used & np.isfinite(times)
+                t_ref = float(np.mean(times[m])) if m.any() else None
+            shifts[sid] = Shift(np.asarray(sh["value_m"], float), _known(sh["sigma_m"]),
+                                None if drift is None else _known(drift),
+                                None if sh.get("drift_sigma_m_per_h") is None
+                                else _known(sh["drift_sigma_m_per_h"]), t_ref)
+        if unknown:
+            notes.append(f"{len(unknown)} shift(s) of the calibration have no value "
+                         f"(e.g. {unknown[0]}): none applied to their images")
         dc = system.get("dc_mm") or {}
         blocks = {str(b["id"]): np.radians([b["ex_deg"], b["ey_deg"], b["ez_deg"]])
                   for b in calib.get("blocks") or []
                   if None not in (b.get("ex_deg"), b.get("ey_deg"), b.get("ez_deg"))}
+        mounting = calib.get("mounting")
         return cls(
-            mounting=np.asarray(calib.get("mounting", np.diag([1.0, -1.0, -1.0])), float),
+            mounting=np.asarray(mounting if mounting is not None else _DEFAULT_MOUNTING,
+                                float),
             boresight_rad=np.radians(np.asarray(angles, float)),
             boresight_sigma_rad=np.radians(np.nan_to_num(np.asarray(sig, float))),
-            lever_m=l_cam - l_gnss, lever_correction_m=dl, lever_correction_sigma_m=dl_sig,
+            lever_m=(np.zeros(3) if l_cam is None else l_cam)
+            - (np.zeros(3) if l_gnss is None else l_gnss),
+            lever_correction_m=dl, lever_correction_sigma_m=dl_sig,
             lever_correction_determinable=det, shift_model=model, shifts=shifts,
             dc_mm=dc.get("value") if dc.get("determinable") else None,
             dc_sigma_mm=dc.get("sigma") if dc.get("determinable") else None,
-            strip_of_image=strip_of, block_boresight_rad=blocks, notes=notes)
+            strip_of_image=dict(zip(ids.tolist(), strips.tolist())),
+            block_boresight_rad=blocks, notes=notes, lever_camera_m=l_cam,
+            lever_gnss_m=l_gnss, mounting_given=mounting is not None)
+
+
+_DEFAULT_MOUNTING = ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))
+
+
+def _known(values) -> np.ndarray:
+    """A triple with None (unknown) as 0: not propagated / not applied."""
+    return np.array([0.0 if v is None else float(v) for v in values])
+
+
+def _image_columns(images) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Id, strip, time (NaN unknown), used of the calibration's images: the columns of
+    an ``ImageRecords``, else from the list of dicts."""
+    if images is None:
+        images = []
+    if hasattr(images, "json_blocks"):  # io.calibration_file.ImageRecords
+        return (images.image_id.astype(str), images.strip.astype(str),
+                np.asarray(images.time_s, float), np.asarray(images.used, bool))
+    ids = np.array([str(im["id"]) for im in images], dtype=str)
+    strips = np.array([str(im.get("strip") or "") for im in images], dtype=str)
+    times = np.array([math.nan if im.get("time") is None else im["time"] for im in images],
+                     dtype=float)
+    used = np.array([bool(im.get("used")) for im in images], dtype=bool)
+    return ids, strips, times, used
 
 
 @dataclass
@@ -181,6 +245,15 @@ class ExteriorOrientation:
 
     def __len__(self) -> int:
         return int(self.image_id.shape[0])
+
+    @property
+    def finite(self) -> np.ndarray:
+        """``(N,)`` bool: position, angles and their sigmas all finite (the images the
+        exports write; the others are unknown, counted in a note)."""
+        with np.errstate(invalid="ignore"):
+            return (np.isfinite(self.xyz_m).all(axis=1) & np.isfinite(self.opk_rad).all(axis=1)
+                    & np.isfinite(self.sigma_xyz_m).all(axis=1)
+                    & np.isfinite(self.sigma_opk_rad).all(axis=1))
 
 
 def _jacobian_xyz(a: np.ndarray) -> np.ndarray:
@@ -290,6 +363,14 @@ def georef(
     cal = (calibration if isinstance(calibration, CalibrationParameters)
            else CalibrationParameters.from_dict(calibration))
     notes = list(cal.notes)
+    missing = [k for k, v in (("camera_m", cal.lever_camera_m),
+                              ("gnss_antenna_m", cal.lever_gnss_m)) if v is None]
+    if missing:
+        notes.append("the calibration gives no lever_arm." + " or ".join(missing)
+                     + ": zero applied (georef of a project takes the project's)")
+    if not cal.mounting_given:
+        notes.append("the calibration gives no mounting: the default diag(1, -1, -1) "
+                     "applied (georef of a project takes the project's)")
     chain = FrameChain.of(FrameSettings(frame, crs, ltp_origin_deg))
     ell = chain.ell
     s_pos = _sigma3(sigma_position_m, DEFAULT_SIGMA_POSITION_M)
@@ -342,12 +423,27 @@ def georef(
         notes.append(f"camera constant correction dc = {cal.dc_mm:+.4f} mm: use c + dc in "
                      "the processing of these images (the exterior orientation from "
                      "navigation does not depend on it)")
-    return ExteriorOrientation(
+    eo = ExteriorOrientation(
         image_id=np.asarray(nav.image_id).astype(str), xyz_m=xyz, opk_rad=opk,
         sigma_xyz_m=np.sqrt(np.diagonal(cov_m, axis1=1, axis2=2)),
         sigma_opk_rad=np.sqrt(np.diagonal(cov_opk, axis1=1, axis2=2)),
         frame=frame, crs=crs, ltp_origin_deg=None if frame == "grid" else tuple(ltp_origin_deg),
         shift_id=shift_id, notes=notes)
+    note = left_out_note(eo)
+    if note:
+        notes.append(note)
+    return eo
+
+
+def left_out_note(eo: ExteriorOrientation) -> str | None:
+    """The note on images whose exterior orientation is not finite (None if none)."""
+    bad = ~eo.finite
+    if not bad.any():
+        return None
+    ids = eo.image_id[bad][:3].tolist()
+    return (f"{int(bad.sum())} of {len(eo)} image(s) have no finite exterior orientation or "
+            f"accuracy (e.g. {', '.join(ids)}): left out of the exported files; check their "
+            "navigation")
 
 
 @dataclass
@@ -367,9 +463,15 @@ class GeorefCheck:
     shifts_applied: bool = False
     d_opk_rad: np.ndarray | None = None
     d_xyz_m: np.ndarray | None = None
+    #: What the calibration's use for this project warned about (lever arms or
+    #: mounting taken from the project, another project or camera).
+    warnings: list[str] = field(default_factory=list)
 
     def lines(self) -> list[str]:
         """The figures as printed by ``dgcalib georef`` and written in the report."""
+        if self.n == 0:
+            return [f"georef check: no image with a finite exterior orientation in both the "
+                    f"navigation and the AT (frame {self.frame})"]
         deg, gon = np.degrees(self.rms_opk_rad), np.degrees(self.rms_opk_rad) * GON_PER_DEG
         return [
             f"georef check: {self.n} images, georef minus AT, frame {self.frame}"
@@ -383,9 +485,12 @@ class GeorefCheck:
 
 def georef_check(eo: ExteriorOrientation, at_id: np.ndarray, at_xyz_m: np.ndarray,
                  at_opk_rad: np.ndarray, shifts_applied: bool = False) -> GeorefCheck:
-    """RMS and mean of georef minus AT for the images in both (matched by id)."""
+    """RMS and mean of georef minus AT for the images in both (matched by id) whose
+    georef is finite (``eo.finite``)."""
     _, ie, ia = np.intersect1d(eo.image_id, np.asarray(at_id).astype(str), assume_unique=True,
                                return_indices=True)
+    keep = eo.finite[ie]
+    ie, ia = ie[keep], ia[keep]
     d_opk = wrap_rad(eo.opk_rad[ie] - at_opk_rad[ia])
     d_xyz = eo.xyz_m[ie] - at_xyz_m[ia]
     n = int(ie.size)

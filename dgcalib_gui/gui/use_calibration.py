@@ -173,6 +173,8 @@ def export_report_interactive(w: MainWindow) -> Path | None:
             checks.append(check_project(w.project, calib, apply_shifts=True))
     except (InputError, OSError, ValueError, KeyError) as exc:
         warnings.append(f"georef check not computed: {exc}")
+    for c in checks:  # what applying the calibration to the project warned about
+        warnings += [x for x in c.warnings if x not in warnings]
     try:
         write_report(path, calib, w.project, checks, warnings)
     except (InputError, OSError) as exc:

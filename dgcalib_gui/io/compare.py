@@ -163,9 +163,10 @@ def compare(a: dict, b: dict, alpha: float = ALPHA, k: float | None = None) -> C
     lb, slb = _lever(b)
     missing = [name for name, v in (("A", la[0]), ("B", lb[0])) if v is None]
     for j, n in enumerate("xyz"):
+        given = [name for name, v in (("A", sla[j]), ("B", slb[j])) if v is None]
         note = ("no lever arms in " + " and ".join(missing) if missing else
-                "" if sla[j] is not None and slb[j] is not None
-                else "lever arm given, not estimated, in one file")
+                "" if not given else "lever arm given, not estimated, in "
+                + ("both files" if len(given) == 2 else given[0]))
         out.rows.append(_row(f"lever arm {n}", "m", la[j], sla[j], lb[j], slb[j], z, note))
     dca = ((a.get("system") or {}).get("dc_mm") or {})
     dcb = ((b.get("system") or {}).get("dc_mm") or {})

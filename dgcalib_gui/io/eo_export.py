@@ -30,6 +30,28 @@ Writers (all atomic, angles in degrees unless said):
     A plain CSV with a header line: ``image_id,X,Y,Z,omega,phi,kappa,sigma_X,
     sigma_Y,sigma_Z,sigma_omega,sigma_phi,sigma_kappa,shift`` (after ``#`` comment
     lines saying the frame, CRS and units).
+
+**Unknown values are never written.** An image whose position, angles or their
+accuracies are not finite (NaN navigation, an attitude at gimbal lock) has no
+usable exterior orientation: every format leaves it out, and the export says so
+in a note (``ExteriorOrientation.notes``, printed by ``dgcalib georef`` and written
+as a ``#`` comment where the format has comments) with their count and the first
+ids. A row with a blank or ``nan`` field would be read as a camera at the origin
+or break the importer; an image left out is simply not georeferenced, which the
+note makes visible. When no image is finite, nothing is written
+(``ValueError``). A boresight without sigma is propagated as zero (a note says
+so): the accuracies then leave it out.
+
+**Glue** (:func:`georef_project`): the lever arms and mounting the calibration
+file does not give (a boresight-only certificate) are the project's, with a
+warning; where both give them and they differ, the calibration's win (its
+boresight was estimated with them) and a warning names the difference. A
+calibration of another project or camera (project name, CRS, mounting, focal
+length differ, where both give them) is applied with a warning. Options that
+would be ignored are refused, naming the CLI option: ``--events`` with per-image
+(``text``) navigation or without ``--navigation``, a number of events files
+different from the number of trajectory files, ``--ltp-origin`` with the grid
+frame.
 """
 
 from __future__ import annotations
@@ -38,7 +60,7 @@ import copy
 import csv
 import io
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -52,12 +74,13 @@ from ..core.georef import (
     NavigationInput,
     georef,
     georef_check,
+    left_out_note,
 )
 from ..errors import InputError
 from .at_readers import read_at
 from .atomic import atomic_write_text
 from .loader import read_project_navigation
-from .project import Project
+from .project import TRAJECTORY_FORMATS, Project
 
 EO_FORMATS = ("opk", "metashape", "pix4d", "csv")
 #: Metashape's column string for :func:`write_eo` ``format="metashape"``.
@@ -93,6 +116,16 @@ def eo_text(eo: ExteriorOrientation, format: str = "opk", angle_unit: str = "deg
     if format in ("metashape", "pix4d") and angle_unit != "deg":
         raise ValueError(f"format {format} takes degrees")
     to_unit, dec = _ANGLE[angle_unit]
+    note = left_out_note(eo)
+    if note is not None:  # unknown values: those images are not written (module docstring)
+        keep = eo.finite
+        if not keep.any():
+            raise ValueError(f"no image has a finite exterior orientation ({len(eo)} "
+                             "image(s)): nothing to write; check the navigation")
+        eo = replace(eo, image_id=eo.image_id[keep], xyz_m=eo.xyz_m[keep],
+                     opk_rad=eo.opk_rad[keep], sigma_xyz_m=eo.sigma_xyz_m[keep],
+                     sigma_opk_rad=eo.sigma_opk_rad[keep], shift_id=eo.shift_id[keep],
+                     notes=eo.notes if note in eo.notes else [*eo.notes, note])
     opk = to_unit(eo.opk_rad)
     s_opk = to_unit(eo.sigma_opk_rad)
     xyz, s_xyz = eo.xyz_m, eo.sigma_xyz_m
@@ -239,7 +272,7 @@ def _frame_of(project: Project, calibration: dict, frame: str | None, origin=Non
     settings = project.settings().frame
     frame = frame or "grid"
     origin = tuple(origin) if origin is not None else settings.ltp_origin_deg
-    if origin is None and calibration.get("ltp_origin"):
+    if origin is None and isinstance(calibration, dict) and calibration.get("ltp_origin"):
         o = calibration["ltp_origin"]
         origin = (float(o[0]), float(o[1]), float(o[2]) if len(o) > 2 else 0.0)
     if frame == "grid" and not parse_crs(project.crs).is_projected:
@@ -248,6 +281,123 @@ def _frame_of(project: Project, calibration: dict, frame: str | None, origin=Non
         raise ValueError("frame 'ltp' needs an origin: set at.ltp_origin in the project "
                          "(or give --ltp-origin LAT LON H)")
     return frame, origin
+
+
+#: Lever arms (m) and mounting elements closer than this count as the same.
+LEVER_TOLERANCE_M = 1e-4
+MOUNTING_TOLERANCE = 1e-6
+FOCAL_TOLERANCE_MM = 1e-3
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(f"{float(x):g}" for x in np.ravel(v)) + "]"
+
+
+def _matrix_text(m) -> str:
+    return "[" + ", ".join(_vec(r) for r in np.asarray(m, float)) + "]"
+
+
+def calibration_for_project(project: Project, calibration: dict | CalibrationParameters,
+                            source: str | os.PathLike | None = None,
+                            ) -> tuple[CalibrationParameters, list[str]]:
+    """The parameters georef applies to ``project`` and the warnings that go with them.
+
+    The calibration file's lever arms and mounting where it gives them, else the
+    project's (a boresight-only certificate); warnings for each substitution, for
+    values that differ between the two, and for a calibration of another project or
+    camera (name, CRS, focal length). ``source`` names the file in messages.
+    """
+    warnings: list[str] = []
+    if isinstance(calibration, CalibrationParameters):
+        cal, calib = calibration, {}
+    else:
+        calib = calibration
+        cal = CalibrationParameters.from_dict(calib, source)  # validates it
+    settings = project.settings()
+    raw_lever = project.data.get("lever_arm")
+    raw_lever = raw_lever if isinstance(raw_lever, dict) else {}
+    given = {"camera_m": cal.lever_camera_m, "gnss_antenna_m": cal.lever_gnss_m}
+    own = {"camera_m": np.asarray(settings.lever_camera_m, float),
+           "gnss_antenna_m": np.asarray(settings.lever_gnss_m, float)}
+    taken = [k for k in given if given[k] is None and k in raw_lever]
+    if taken:
+        warnings.append("the calibration file gives no " + " or ".join(
+            f"lever_arm.{k}" for k in taken) + ": the project's are applied (" + ", ".join(
+            f"{k} {_vec(own[k])}" for k in taken) + " m)")
+    neither = [k for k in given if given[k] is None and k not in raw_lever]
+    if neither:
+        warnings.append("neither the calibration file nor the project gives " + " or ".join(
+            f"lever_arm.{k}" for k in neither) + ": zero applied; check the lever arms")
+    for key, value in given.items():
+        if value is not None and key in raw_lever:
+            diff = float(np.max(np.abs(value - own[key])))
+            if diff > LEVER_TOLERANCE_M:
+                warnings.append(
+                    f"the calibration's lever_arm.{key} {_vec(value)} differs from the "
+                    f"project's {_vec(own[key])} by up to {diff:.3f} m: the calibration's "
+                    "is applied (its boresight was estimated with it); check which is right")
+    project_mounting = np.asarray(settings.mounting, float)
+    if not cal.mounting_given:
+        warnings.append("the calibration file gives no mounting: the project's "
+                        + ("" if "mounting" in project.data else "(default) ")
+                        + f"mounting {_matrix_text(project_mounting)} is applied")
+    elif np.max(np.abs(cal.mounting - project_mounting)) > MOUNTING_TOLERANCE:
+        warnings.append(f"the calibration's mounting {_matrix_text(cal.mounting)} differs "
+                        f"from the project's {_matrix_text(project_mounting)}: the "
+                        "calibration's is applied (its boresight is relative to it); check "
+                        "that the calibration is of this installation")
+    cal = cal.with_installation(
+        own["camera_m"] if "camera_m" in raw_lever else np.zeros(3),
+        own["gnss_antenna_m"] if "gnss_antenna_m" in raw_lever else np.zeros(3),
+        project_mounting)
+    warnings += _other_project(project, calib)
+    return cal, warnings
+
+
+def _other_project(project: Project, calib: dict) -> list[str]:
+    """Warnings when the calibration names another project, CRS or camera."""
+    out = []
+    name = calib.get("project")
+    if name is not None and name != project.name:
+        out.append(f"the calibration is of project {name!r}, this is {project.name!r}: "
+                   "check that it belongs to this aircraft and camera")
+    crs = calib.get("crs")
+    if crs is not None and crs != project.crs and parse_crs(crs) != parse_crs(project.crs):
+        out.append(f"the calibration was computed in CRS {crs}, the project is in "
+                   f"{project.crs}: check that it belongs to this project")
+    cam = (calib.get("camera") or {}).get("focal_length_mm")
+    own_camera = project.data.get("camera")
+    own = own_camera.get("focal_length_mm") if isinstance(own_camera, dict) else None
+    if cam is not None and own is not None and abs(float(cam) - float(own)) > \
+            FOCAL_TOLERANCE_MM:
+        out.append(f"the calibration's camera.focal_length_mm {float(cam):g} differs from "
+                   f"the project's {float(own):g}: a calibration of another camera?")
+    return out
+
+
+def _check_options(project: Project, frame: str | None, ltp_origin_deg,
+                   navigation_paths: list | None, events_paths: list | None) -> None:
+    """Refuse the options georef would ignore (messages name the CLI option)."""
+    if ltp_origin_deg is not None and (frame or "grid") != "ltp":
+        raise ValueError("--ltp-origin: only used with --frame ltp (the grid frame has no "
+                         "origin)")
+    events = list(events_paths or [])
+    if not navigation_paths:
+        if events:
+            raise ValueError("--events: only used with --navigation, one events file per "
+                             "navigation file (the project's own events are its "
+                             "navigation.events)")
+        return
+    fmt = project.blocks[0].navigation["format"]
+    if fmt in TRAJECTORY_FORMATS:
+        if len(events) != len(navigation_paths):
+            raise ValueError(f"--events: {len(events)} events file(s) for "
+                             f"{len(navigation_paths)} --navigation file(s) of format "
+                             f"'{fmt}': give one per navigation file, in the same order")
+    elif events:
+        raise ValueError(f"--events: the project's navigation format '{fmt}' has one record "
+                         "per image; events files are only read with the trajectory formats "
+                         "(" + ", ".join(sorted(TRAJECTORY_FORMATS)) + ")")
 
 
 def georef_project(
@@ -262,6 +412,7 @@ def georef_project(
     sigma_position_m=None,
     sigma_attitude_deg=None,
     check: bool = True,
+    source: str | os.PathLike | None = None,
 ) -> GeorefRun:
     """Georeference a project's images (or other flights') with a calibration.
 
@@ -270,11 +421,23 @@ def georef_project(
     ``navigation.sigma_position_m`` / ``sigma_attitude_deg``, else the defaults of
     :mod:`dgcalib_gui.core.georef`. With ``check`` and the project's own
     navigation, the check against the project's AT is computed in the AT's frame.
+    The calibration is checked (:func:`.calibration_schema.validate_calibration`,
+    ``source`` naming its file) and completed from the project
+    (:func:`calibration_for_project`, whose warnings come first in the result's).
+
+    Raises
+    ------
+    ValueError
+        An option that would be ignored (the message names the CLI option).
+    InputError
+        A bad calibration or input file.
     """
+    _check_options(project, frame, ltp_origin_deg, navigation_paths, events_paths)
+    cal, warnings = calibration_for_project(project, calibration, source)
     frame, origin = _frame_of(project, calibration, frame, ltp_origin_deg)
-    nav, warnings = project_navigation(project, navigation_paths, events_paths)
+    nav, nav_warnings = project_navigation(project, navigation_paths, events_paths)
+    warnings += nav_warnings
     s_pos, s_att = _sigmas(project, sigma_position_m, sigma_attitude_deg)
-    cal = CalibrationParameters.from_dict(calibration)
     kw = dict(crs=project.crs, apply_shifts=apply_shifts, sigma_position_m=s_pos,
               sigma_attitude_deg=s_att)
     eo = georef(nav, cal, frame=frame, ltp_origin_deg=origin, **kw)
@@ -283,18 +446,29 @@ def georef_project(
         same = frame == project.at["frame"] and ltp_origin_deg is None
         result = check_project(project, calibration, apply_shifts=apply_shifts, nav=nav,
                                cal=cal, eo=eo if same else None)
+        result.warnings = list(warnings)
     return GeorefRun(eo, result, warnings)
 
 
 def check_project(project: Project, calibration: dict, *, apply_shifts: bool = False,
                   nav: NavigationInput | None = None, cal: CalibrationParameters | None = None,
-                  eo: ExteriorOrientation | None = None) -> GeorefCheck:
-    """Georef minus AT for the project's own images, in the AT's frame."""
+                  eo: ExteriorOrientation | None = None,
+                  source: str | os.PathLike | None = None) -> GeorefCheck:
+    """Georef minus AT for the project's own images, in the AT's frame.
+
+    ``cal`` (from :func:`calibration_for_project`) is computed when not given; the
+    check's ``warnings`` are then that function's.
+    """
+    warnings: list[str] = []
+    if cal is None:
+        cal, warnings = calibration_for_project(project, calibration, source)
     if eo is None:
         if nav is None:
             nav, _ = project_navigation(project)
         frame, origin = _frame_of(project, calibration, project.at["frame"])
-        eo = georef(nav, cal or CalibrationParameters.from_dict(calibration), frame=frame,
-                    ltp_origin_deg=origin, crs=project.crs, apply_shifts=apply_shifts)
+        eo = georef(nav, cal, frame=frame, ltp_origin_deg=origin, crs=project.crs,
+                    apply_shifts=apply_shifts)
     ids, xyz, opk = project_at(project)
-    return georef_check(eo, ids, xyz, opk, shifts_applied=apply_shifts)
+    result = georef_check(eo, ids, xyz, opk, shifts_applied=apply_shifts)
+    result.warnings = warnings
+    return result
