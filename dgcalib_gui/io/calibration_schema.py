@@ -82,7 +82,6 @@ A quantity marked determinable must have a value (``system.lever_arm_correction_
 
 from __future__ import annotations
 
-import difflib
 import itertools
 import json
 import math
@@ -138,6 +137,8 @@ def _bad(path: str, expected: str, value: Any) -> Invalid:
 
 def nearest(key: str, known) -> str | None:
     """The known key a typo most likely meant, or None."""
+    import difflib  # only when a key is unknown (2 ms of import otherwise)
+
     known = list(known)
     folded = {k.casefold(): k for k in known}
     if key.casefold() in folded:
