@@ -315,31 +315,35 @@ def calibrate(
     values = np.column_stack([_unwrapped_by_strip(angles, R_i, candidate, group, n_groups),
                               geometry.pc_residual_m])
     floor = np.array([ANGLE_SCALE_FLOOR_RAD] * 3 + [POSITION_SCALE_FLOOR_M] * 3)
-    rule = flag_outliers(values, group, n_groups, candidate=candidate,
-                         k=settings.k, scale_floor=floor, scale_from=image_enabled)
-    outlier = rule.flagged & in_strip
-    used_in_strip = in_strip & ~exclude & (~outlier | include)
-    used = used_in_strip & image_enabled
-
-    step(0.7, "block and strip estimates")
-    sel = np.flatnonzero(used)
-    sel_s = np.flatnonzero(used_in_strip)
 
     def estimate_of(rows: np.ndarray, of_group: np.ndarray, n_groups: int):
         return lambda: boresight.estimate(
             geometry.R_c_m, geometry.R_b_m, M, of_group, n_groups, settings.method,
             per_image_rad=angles, R_i=R_i, rows=rows)
 
-    # the block, every strip and (for several blocks) every block: independent
-    # estimates, computed side by side on the cores (core/parallel.py)
-    tasks = [estimate_of(sel, np.zeros(n, np.intp), 1),
-             estimate_of(sel_s, group, max(n_strips, 1))]
-    if len(block_ids) > 1:
-        tasks.append(estimate_of(sel, block_index, len(block_ids)))
-    block, per_strip, *by_block = parallel.run(*tasks)
+    def rule_and_estimates(image_enabled: np.ndarray):
+        """The outlier rule (its scale from the strips on), then the estimates."""
+        rule = flag_outliers(values, group, n_groups, candidate=candidate,
+                             k=settings.k, scale_floor=floor, scale_from=image_enabled)
+        outlier = rule.flagged & in_strip
+        used_in_strip = in_strip & ~exclude & (~outlier | include)
+        used = used_in_strip & image_enabled
+        step(0.7, "block and strip estimates")
+        sel, sel_s = np.flatnonzero(used), np.flatnonzero(used_in_strip)
+        # the block, every strip and (for several blocks) every block: independent
+        # estimates, computed side by side on the cores (core/parallel.py)
+        tasks = [estimate_of(sel, np.zeros(n, np.intp), 1),
+                 estimate_of(sel_s, group, max(n_strips, 1))]
+        if len(block_ids) > 1:
+            tasks.append(estimate_of(sel, block_index, len(block_ids)))
+        block, per_strip, *by_block = parallel.run(*tasks)
+        return rule, outlier, used_in_strip, used, sel_s, block, per_strip, by_block
 
-    # whole strips far off the others: found from the strips' mean rotations; when
-    # one is left out (rare) the block estimates are made again without it
+    rule, outlier, used_in_strip, used, sel_s, block, per_strip, by_block = \
+        rule_and_estimates(image_enabled)
+    # whole strips far off the others, from the strips' mean rotations; one left out
+    # (rare) is then out of everything as a disabled strip is: the rule's scale, the
+    # block and system estimates
     strip_R = per_strip.R[:n_strips]
     if settings.method != "iterated":  # its fixed point is the chordal mean; this is not
         S, c = strips.rotation_sums(R_i, used_in_strip, group, n_groups)
@@ -351,12 +355,8 @@ def calibrate(
     strip_on = enabled_strip & ~assessment.left_out  # gross strips out, like outliers
     if assessment.left_out.any():
         image_enabled = in_strip & strip_on[group]
-        used = used_in_strip & image_enabled
-        sel = np.flatnonzero(used)
-        tasks = [estimate_of(sel, np.zeros(n, np.intp), 1)]
-        if len(block_ids) > 1:
-            tasks.append(estimate_of(sel, block_index, len(block_ids)))
-        block, *by_block = parallel.run(*tasks)
+        rule, outlier, used_in_strip, used, sel_s, block, per_strip, by_block = \
+            rule_and_estimates(image_enabled)
     pc_mean, pc_std, _ = boresight.grouped_mean_std(geometry.pc_residual_m[sel_s],
                                                     group[sel_s], max(n_strips, 1))
     heading = strips.mean_heading_deg(obs.nav_rph_rad[in_strip, 2], group[in_strip],

@@ -119,13 +119,20 @@ def assess_strips(ctx: RunContext, R_i: np.ndarray, strip_R: np.ndarray, count: 
     weighted = C * w[:, None, None].astype(float)
     medoid = rotation_medoid(C, w)
     gross_rad = np.radians(GROSS_STRIP_DEG)
+    scale = float(np.nanmax(angle_scale_rad)) if np.isfinite(angle_scale_rad).any() else 0.0
+    # the strips' own noise: their sigma from the robust per-image scale, five of them
+    agree_rad = np.maximum(np.radians(SPREAD_DEG), 5.0 * scale / np.sqrt(np.maximum(w, 1)))
+    # the centre: the chordal mean of the strips near the medoid, then of those that
+    # agree with that within their noise (a strip a few degrees off does not pull it)
     near = has & (rotation_angle_between(C, C[medoid]) <= gross_rad)
     centre = _chordal_one(weighted[near].sum(axis=0), int(w[near].sum()))
+    agree = has & (rotation_angle_between(C, centre) <= agree_rad)
+    if agree.any():
+        centre = _chordal_one(weighted[agree].sum(axis=0), int(w[agree].sum()))
     off = np.full(n_s, np.nan)
     off[has] = rotation_angle_between(C[has], centre)
     mean_all = _chordal_one(weighted[has].sum(axis=0), int(w.sum()))
     spread = float(rotation_angle_between(C[has], mean_all).max())
-    scale = float(np.nanmax(angle_scale_rad)) if np.isfinite(angle_scale_rad).any() else 0.0
     implausible = (max(spread, float(np.nanmax(off))) > np.radians(SPREAD_DEG)
                    or rotation_angle_between(centre, np.eye(3)) > np.radians(LARGE_MISALIGNMENT_DEG)
                    or scale > np.radians(SCATTER_DEG))
@@ -139,8 +146,8 @@ def assess_strips(ctx: RunContext, R_i: np.ndarray, strip_R: np.ndarray, count: 
     forced = gross & np.isin(np.asarray(ctx.strip_ids, dtype=str), np.asarray(include, str))
     left_out = gross & ~forced
     ids = ctx.strip_ids
-    if 2 * int(w[gross].sum()) > int(w.sum()):
-        left_out[:] = False
+    if 2 * int(w[gross].sum()) > int(w.sum()):  # no majority: none is gross then
+        gross, forced, left_out = none.copy(), none.copy(), none.copy()
         worst = np.argsort(-np.where(has, off, -1.0))[:MAX_NAMED]
         out.append(Diagnostic(
             "strips-disagree",
@@ -151,16 +158,15 @@ def assess_strips(ctx: RunContext, R_i: np.ndarray, strip_R: np.ndarray, count: 
             "the angle units (at.angle_unit, navigation.angle_unit), the headings and times "
             "of the navigation, the strips (strips.mode)"))
     else:
-        sigma_s = scale / np.sqrt(np.maximum(w, 1))
         for s in np.flatnonzero(gross)[:MAX_NAMED]:
             out.append(_gross_diagnostic(ctx, s, off[s], centre, rows, forced[s],
-                                         max(np.radians(SPREAD_DEG), 5 * sigma_s[s])))
+                                         agree_rad[s]))
         if gross.sum() > MAX_NAMED:
             out.append(Diagnostic("strip-gross", f"{int(gross.sum()) - MAX_NAMED} more gross "
                                   "strip(s): " + ", ".join(ids[s] for s in np.flatnonzero(
                                       gross)[MAX_NAMED:MAX_NAMED + 20]),
                                   "the strips' navigation headings"))
-        dis = has & ~gross & (off > np.maximum(np.radians(SPREAD_DEG), 5 * sigma_s))
+        dis = has & ~gross & (off > agree_rad)
         if dis.any():
             worst = np.flatnonzero(dis)[np.argsort(-off[dis])][:MAX_NAMED]
             out.append(Diagnostic(
