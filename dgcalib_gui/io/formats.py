@@ -260,7 +260,8 @@ FORMATS: dict[str, Format] = {f.name: f for f in (
            {PROJECTED: ("time", "easting", "northing", "height", *_ATT),
             GEOGRAPHIC: ("time", "latitude", "longitude", "height", *_ATT)}, _NAV_UNITS,
            "time latitude longitude height roll pitch heading\n300000.000 59.2254082 10.9002324 "
-           "866.083 0.1972 -0.7559 105.4298", aliases=_nav_aliases()),
+           "866.083 0.1972 -0.7559 105.4298\n300000.005 59.2254085 10.9002340 866.084 0.1975 "
+           "-0.7561 105.4301", aliases=_nav_aliases()),
     Format("events", EVENTS, "exposure events 'image_id time' (mid-exposure) of a trajectory; "
            "navigation.time_offset_s is added", "dgcalib_gui.io.trajectory:read_events",
            {"": ("image_id", "time")}, "time in seconds, on the trajectory's time scale",

@@ -316,14 +316,14 @@ def _contradiction(
     """The one-line message for header names that contradict their roles."""
     names = " ".join(name for _, _, name, _ in bad)
     roles = " ".join(role for role, _, _, _ in bad)
+    label = f"{key}.format '{fmt.name}'" if fmt.kind != formats.EVENTS else "an events file"
     cols = ("column " if len(bad) == 1 else "columns ") + ", ".join(
         str(col + 1) for _, col, _, _ in bad)
     plural = "s" if len(bad) > 1 else ""
     if explicit:
         head = f"{key}.columns maps {roles} to header name{plural} {names} ({cols})"
     else:
-        head = (f"header name{plural} {names} ({cols}) where {key}.format '{fmt.name}' reads "
-                f"{roles}")
+        head = f"header name{plural} {names} ({cols}) where {label} reads {roles}"
     norm = [formats.normalise(h)[0] for h in header]
     looks, fixes = "", []
     for lk in formats.LOOKALIKES:
@@ -337,8 +337,11 @@ def _contradiction(
     def all_are(expected: set[str], found: str) -> bool:
         """Every bad column expects a role of ``expected`` groups and holds a name of
         roles of the group ``found`` only."""
-        return all(formats.ROLES[role].group in expected
-                   and found in {formats.ROLES[r].group for r in got}
+        def groups(got: frozenset[str]) -> set[str]:
+            return {formats.ROLES[r].group for r in got}
+
+        return all(formats.ROLES[role].group in expected and found in groups(got)
+                   and formats.ROLES[role].group not in groups(got)
                    for role, _, _, got in bad)
 
     if not looks:
@@ -368,11 +371,13 @@ def _contradiction(
                      "navigation's roll/pitch/heading")
             fixes.append("is it the AT file (at.path)?")
         elif all(got & in_layout for _, _, _, got in bad):
-            looks = (f"the columns are in another order than {key}.format '{fmt.name}' reads "
-                     "them")
+            looks = f"the columns are in another order than {label} reads them"
         else:
-            looks = f"the columns are not those of {key}.format '{fmt.name}'"
+            looks = f"the columns are not those of {label}"
     variants = [variant] + [v for v in fmt.variants if v != variant]
+    if fmt.kind == formats.EVENTS:
+        variants = []  # (no columns mapping for events files)
+        fixes.append("write the events file as '" + " ".join(fmt.layout()) + "' rows")
     for v in variants:
         mapping = _mapping(fmt, v, header)
         if mapping is None or (v != variant and _fits(fmt, v, header)):

@@ -247,7 +247,6 @@ def read_trajectory_text(
     if values.shape[0] < 2:
         raise InputError(path, "one trajectory row; a trajectory needs at least two")
     times = values[:, 0]
-    _check_increasing(path, times, table.line, "row")
     position = values[:, 1:4].copy()
     if geographic:
         for j, role, limit in ((0, "latitude", 90.0), (1, "longitude", 360.0)):
@@ -261,6 +260,7 @@ def read_trajectory_text(
                     column=index[role] + 1,
                 )
     tt.check_limits(table, values, {role: index[role] for role in required})
+    _check_increasing(path, times, table.line, "row")
     if hu.metres != 1.0:
         position[:, 2] *= hu.metres
     rph = to_radians(values[:, 4:7], unit)
