@@ -48,11 +48,19 @@ def test_dji_gimbal_against_sfm(tmp_path, shared_data):
     np.testing.assert_allclose(np.degrees(res.block_sigma_rad), scatter / 2, rtol=1e-9)
     # RTK-fixed antenna vs SfM centre: centimetres (no lever arm given)
     assert np.abs(res.pc_residual_m).max() < 0.1
+    # a real, small, noisy misalignment: no diagnostic, no hypothesis tried
+    assert res.diagnostics == [] and res.warnings == []
 
 
 def test_dji_wrong_mounting_is_visible(tmp_path, shared_data):
     """With the aerial mount instead of the gimbal mount the misalignment is tens of degrees."""
     project = dji_project(tmp_path, shared_data)
+    right = calibrate(load_project_data(project).obs, project.settings())
     project.data["mounting"] = [[1, 0, 0], [0, -1, 0], [0, 0, -1]]
     res = calibrate(load_project_data(project).obs, project.settings())
     assert np.abs(np.degrees(res.angles_rad)).max() > 20
+    # ... and the diagnostics name the gimbal's mounting, with the angles it gives
+    assert [d.code for d in res.diagnostics] == ["gimbal-lock", "large-misalignment"]
+    e = np.degrees(right.block_angles_rad)
+    assert (f"with mounting [[0, 0, -1], [1, 0, 0], [0, -1, 0]] it is 0.78 deg (ex, ey, ez = "
+            f"{e[0]:.3f}, {e[1]:.3f}, {e[2]:.3f} deg)") in res.diagnostics[1].message

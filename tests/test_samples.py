@@ -47,6 +47,7 @@ def test_sample_finds_its_truth(name):
     sigma = np.degrees(res.block_sigma_rad)
     assert np.all(np.abs(est - boresight) < 3 * sigma), (est, boresight, sigma)
     assert np.all(sigma < 0.002)  # realistic precision, not a vacuous 3 sigma
+    assert res.diagnostics == []  # good data: no plausibility finding
     flagged = set(res.image_id[res.outlier].tolist())
     assert set(gross) <= flagged  # every planted gross error is found
     assert len(flagged - set(gross)) <= 0.02 * len(res.image_id)
