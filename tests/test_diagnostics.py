@@ -113,6 +113,25 @@ def test_sample_projects_give_no_diagnostic():
         assert res.diagnostics == [], (name, [str(d) for d in res.diagnostics])
 
 
+def test_one_wrong_block_of_two_is_named_with_its_keys():
+    project = Project.load(SAMPLES / "oeepe_c1_two_heights" / "project.dgcal")
+    s = project.settings()
+    s.inputs = InputDescription.of_blocks(project.blocks)
+    obs = load_project_data(project).obs
+    second = obs.block == "1:10000"  # 65 of 191 images
+    obs.nav_llh[second, 2] += 40.0
+    res = calibrate(obs, s)
+    assert codes(res) == ["positions-apart"]
+    assert res.diagnostics[0].message.startswith("block 1:10000: AT and navigation projection "
+                                                 "centres are 0.18 m apart horizontally and +40 m")
+    assert "blocks[1].navigation.crs" in res.diagnostics[0].check
+    obs.nav_llh[second, 2] -= 40.0
+    obs.nav_rph_rad[second] *= 200.0 / 180.0
+    d = raised(obs, s)
+    assert d.message.startswith('block 1:10000: with blocks[1].navigation.angle_unit "gon"')
+    assert d.check == 'set blocks[1].navigation.angle_unit to "gon"'
+
+
 # ---------------------------------------------------------------- a. positions
 
 

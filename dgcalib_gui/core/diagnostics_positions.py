@@ -40,11 +40,11 @@ from .strips import strip_velocity
 def check_positions(ctx: RunContext) -> list[Diagnostic]:
     """AT and navigation projection centres against a GNSS error (section a).
 
-    Every run: the horizontal and vertical medians of ``PC_nav - PC_AT`` over a
-    systematic sample of at most :data:`SAMPLE` images (every k-th: a fraction
-    of a millisecond for any block). Only when the sample's medians are over
-    half the thresholds, the exact medians per block, and over the thresholds
-    the hypotheses.
+    Every run: per block, the horizontal and vertical medians of ``PC_nav -
+    PC_AT`` over a systematic sample of at most :data:`SAMPLE` of its images
+    (every k-th: a fraction of a millisecond for any block). Only when a
+    sample's medians are over half the thresholds, the block's exact medians,
+    and over the thresholds the hypotheses.
 
     Raises
     ------
@@ -56,20 +56,26 @@ def check_positions(ctx: RunContext) -> list[Diagnostic]:
     n = r.shape[0]
     if n == 0:
         return []
-    sample = r[::max(1, n // SAMPLE)]
-    hv = np.column_stack([np.hypot(sample[:, 0], sample[:, 1]), sample[:, 2]])
-    hv = hv[np.isfinite(hv).all(axis=1)]
-    if hv.shape[0] == 0:
-        return []
-    med = median_columns(hv)
-    if med[0] <= 0.5 * POSITIONS_HORIZONTAL_M and abs(med[1]) <= 0.5 * POSITIONS_VERTICAL_M:
-        return []
+    blocks = [None] if len(ctx.block_ids) == 1 else range(len(ctx.block_ids))
+    finite = None
     out = []
-    finite = np.isfinite(r).all(axis=1)
-    for b in range(len(ctx.block_ids)):
-        rows = np.flatnonzero((ctx.block_index == b) & finite)
+    for b in blocks:  # each block its own sample: a small wrong block is not outvoted
+        rows = None if b is None else np.flatnonzero(ctx.block_index == b)
+        k = n if rows is None else rows.size
+        step = max(1, k // SAMPLE)
+        sample = r[::step] if rows is None else r[rows[::step]]
+        hv = np.column_stack([np.hypot(sample[:, 0], sample[:, 1]), sample[:, 2]])
+        hv = hv[np.isfinite(hv).all(axis=1)]
+        if hv.shape[0] == 0:
+            continue
+        med = median_columns(hv)
+        if med[0] <= 0.5 * POSITIONS_HORIZONTAL_M and abs(med[1]) <= 0.5 * POSITIONS_VERTICAL_M:
+            continue
+        if finite is None:
+            finite = np.isfinite(r).all(axis=1)
+        rows = np.flatnonzero(finite) if rows is None else rows[finite[rows]]
         if rows.size:
-            out += _block_positions(ctx, b, rows)
+            out += _block_positions(ctx, 0 if b is None else b, rows)
     return out
 
 
@@ -287,16 +293,17 @@ def _block_positions(ctx: RunContext, b: int, rows: np.ndarray) -> list[Diagnost
     sign = "+" if v_now >= 0 else "-"
     apart = (f"{m_text(h_now)} apart horizontally and {sign}{m_text(v_now)} vertically"
              f" (medians over {rows.size} images)")
-    causes = ("the navigation CRS and column order (navigation.crs, navigation.columns), the "
-              "height datum (ellipsoidal heights, not geoid), the lever arms (lever_arm), the "
-              "event times (navigation.time_offset_s)")
+    nav = ctx.key(b, "navigation")
+    causes = (f"the navigation CRS and column order ({nav}.crs, {nav}.columns), the height "
+              "datum (ellipsoidal heights, not geoid), the lever arms (lever_arm), the event "
+              f"times ({nav}.time_offset_s)")
     if h_now > POSITIONS_ERROR_M or abs(v_now) > POSITIONS_ERROR_M:
         raise ImplausibleInput(Diagnostic(
             "positions-apart",
             f"{where}AT and navigation projection centres are {apart}, far more than any GNSS "
             f"error: {_places(ctx, rows)}" + "".join(f"; {n}" for n in notes),
-            "the CRS of each file (crs, navigation.crs: a valid but wrong CRS moves the "
-            "block), " + causes, ERROR))
+            f"the CRS of each file (crs, {nav}.crs: a valid but wrong CRS moves the block), "
+            + causes, ERROR))
     return [Diagnostic(
         "positions-apart",
         f"{where}AT and navigation projection centres are {apart}, more than a GNSS error"

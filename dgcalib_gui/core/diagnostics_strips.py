@@ -240,6 +240,9 @@ def try_angle_units(ctx: RunContext, R_i: np.ndarray, rows: np.ndarray) -> None:
         if uniq.size < 2 or now <= np.radians(SPREAD_DEG):
             continue
         bi = ctx.block_inputs(b)
+        if bi.at_angle_unit not in RAD_PER_UNIT or bi.nav_angle_unit not in (*RAD_PER_UNIT,
+                                                                             None):
+            continue  # (the project validation refuses these)
         at_units = [u for u in RAD_PER_UNIT if u != bi.at_angle_unit]
         nav_units = ([u for u in RAD_PER_UNIT if u != bi.nav_angle_unit]
                      if bi.nav_angle_unit is not None else [])
