@@ -169,11 +169,15 @@ def check_positions(path: str, records: np.ndarray, time_s: np.ndarray) -> None:
     """Refuse latitudes beyond +-pi/2 and longitudes beyond +-2 pi (whole file, radians)."""
     for name, limit, text in (("latitude", np.pi / 2, "pi/2 (90 deg)"),
                               ("longitude", 2 * np.pi, "2 pi (360 deg)")):
-        over = np.abs(records[name]) > limit  # (NaN is not over: left to check_finite)
+        column = records[name]
+        over = np.abs(column) > limit  # (NaN is not over: left to check_finite)
+        if not over.any():
+            continue
+        over &= np.isfinite(column)  # (nor infinity)
         if not over.any():
             continue
         k = int(np.flatnonzero(over)[0])
-        v = float(records[name][k])
+        v = float(column[k])
         raise InputError(path, f"{_where(k, time_s)}: {name} {v:.6g} rad ({np.degrees(v):.4f} "
                                f"deg) is beyond +-{text}; an SBET gives radians: is the file "
                                "an SBET, and is this record intact?")
@@ -187,9 +191,16 @@ def check_wander(path: str, records: np.ndarray, time_s: np.ndarray) -> None:
     suspect = np.flatnonzero(np.abs(step) > limit)  # (a wrap at +-pi is checked below)
     if not suspect.size:
         return
+    suspect = suspect[np.isfinite(step[suspect])]  # (infinity: left to check_finite)
+    with np.errstate(invalid="ignore"):  # (NaN in the neighbours: no jump is shown)
+        _check_wander_steps(path, records, time_s, step, suspect, limit)
+
+
+def _check_wander_steps(path: str, records: np.ndarray, time_s: np.ndarray, step: np.ndarray,
+                        suspect: np.ndarray, limit: float) -> None:
     n = len(time_s)
-    dt = np.diff(time_s)
-    allowed = limit + np.radians(WANDER_RATE_DEG_S) * dt[suspect]
+    dt = time_s[suspect + 1] - time_s[suspect]
+    allowed = limit + np.radians(WANDER_RATE_DEG_S) * dt
     dw = _wrap(step[suspect])
     suspect, dw = suspect[np.abs(dw) > allowed], dw[np.abs(dw) > allowed]
     if not suspect.size:
@@ -228,8 +239,8 @@ def check_finite(path: str, taken: np.ndarray, index: np.ndarray) -> None:
         return
     rows = np.flatnonzero(bad.any(axis=1))
     j = int(rows[np.argmin(index[rows])])
-    field = USED_FIELDS[int(np.flatnonzero(bad[j])[0])]
+    f = int(np.flatnonzero(bad[j])[0])
     raise InputError(
-        path, f"record {int(index[j])} (0-based, time {float(taken['time'][j]):.6f} s): {field} "
-              f"is {values[j, USED_FIELDS.index(field)]!r}, not a finite number; the record is "
-              "next to an event and needed for its interpolation")
+        path, f"record {int(index[j])} (0-based, time {float(taken['time'][j]):.6f} s): "
+              f"{USED_FIELDS[f]} is {float(values[j, f])!r}, not a finite number; the record "
+              "is next to an event and needed for its interpolation")
