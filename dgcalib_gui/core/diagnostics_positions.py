@@ -215,8 +215,9 @@ def _time_diagnostic(ctx: RunContext, b: int, fit: TimeOffsetFit, h_now: float,
     bi = ctx.block_inputs(b)
     dt, what = _whole_offset(fit)
     late = "late" if fit.dt_s > 0 else "early"
-    lever = (f" (or a lever arm {abs(fit.dt_s) * _speed(fit):.1f} m off along the body x axis)"
-             if abs(fit.dt_s) * _speed(fit) < 10.0 else "")
+    along_m = abs(fit.dt_s) * fit.speed_m_s
+    lever = (f" (or a lever arm {along_m:.1f} m off along the body x axis)" if along_m < 10.0
+             else "")
     message = (f"{ctx.where(b)}the projection-centre residuals run along the flight direction "
                f"and reverse with opposite strips: the exposure times are {abs(fit.dt_s):.2f} "
                f"+- {fit.sigma_s:.2f} s {late} against the navigation{lever}{what}; with that "
@@ -232,11 +233,7 @@ def _time_diagnostic(ctx: RunContext, b: int, fit: TimeOffsetFit, h_now: float,
     return Diagnostic("time-offset", message, check, severity)
 
 
-def _speed(fit: TimeOffsetFit) -> float:
-    return fit.speed_m_s
-
-
-def _feet_hypotheses(ctx: RunContext, rows: np.ndarray, dU: np.ndarray):
+def _feet_hypotheses(ctx: RunContext, b: int, rows: np.ndarray, dU: np.ndarray):
     """(what, vertical median after, check) with one file's heights rescaled by the foot."""
     h_nav = ctx.obs.nav_llh[rows, 2]
     cases = [("navigation", h_nav, 1.0)]
@@ -245,7 +242,7 @@ def _feet_hypotheses(ctx: RunContext, rows: np.ndarray, dU: np.ndarray):
     for side, h, sign in cases:
         for what, k in ((f"the {side} heights in feet (x 0.3048)", FOOT_M),
                         (f"the {side} heights in metres, not feet (/ 0.3048)", 1.0 / FOOT_M)):
-            key = "navigation.crs" if side == "navigation" else "crs"
+            key = ctx.key(b, "navigation.crs") if side == "navigation" else "crs"
             yield (what, median_of(dU + sign * h * (k - 1.0)),
                    f"the unit of the {side} heights (a CRS in feet, {key}, converts easting "
                    "and northing; the heights must be metres or stated as feet)")
@@ -278,7 +275,7 @@ def _block_positions(ctx: RunContext, b: int, rows: np.ndarray) -> list[Diagnost
                 notes.append(f"a time offset of about {fit.dt_s:+.1f} s explains part of it "
                              f"({m_text(fit.after_m)} left)")
     if abs(v_now) > POSITIONS_VERTICAL_M:
-        for what, after, check in _feet_hypotheses(ctx, rows, r[:, 2]):
+        for what, after, check in _feet_hypotheses(ctx, b, rows, r[:, 2]):
             if abs(after) <= POSITIONS_VERTICAL_M and abs(after) * DECISIVE_RATIO <= abs(v_now):
                 raise ImplausibleInput(Diagnostic(
                     "height-unit",
@@ -288,7 +285,7 @@ def _block_positions(ctx: RunContext, b: int, rows: np.ndarray) -> list[Diagnost
         mad = median_of(np.abs(r[:, 2] - v_now)) * 1.4826
         if abs(v_now) < 120.0 and mad < 0.1 * abs(v_now):
             notes.append(f"the height difference is nearly constant ({v_now:+.1f} m, robust "
-                         "scatter " f"{mad:.2f} m): heights above the geoid (orthometric) in one "
+                         f"scatter {mad:.2f} m): heights above the geoid (orthometric) in one "
                          "file and ellipsoidal in the other? (geoid undulations are -106 to +85 m)")
     sign = "+" if v_now >= 0 else "-"
     apart = (f"{m_text(h_now)} apart horizontally and {sign}{m_text(v_now)} vertically"
