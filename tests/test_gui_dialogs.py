@@ -141,3 +141,60 @@ def test_main_window_new_project(qtbot, project_path, monkeypatch):
     assert window.project is created
     assert window.tree_model.rowCount() == 9
     window.runner.abandon()
+
+
+def test_new_project_dialog_formats_come_from_the_table(qtbot):
+    from PySide6.QtCore import Qt
+
+    from dgcalib_gui.io import formats
+
+    dialog = NewProjectDialog()
+    qtbot.addWidget(dialog)
+    for box, label, names in ((dialog.at_format, dialog.at_format_text, formats.AT_FORMATS),
+                              (dialog.nav_format, dialog.nav_format_text,
+                               formats.NAVIGATION_FORMATS)):
+        assert [box.itemText(i) for i in range(box.count())] == list(names)
+        for i, name in enumerate(names):
+            assert box.itemData(i, Qt.ItemDataRole.ToolTipRole) == formats.description(name)
+            box.setCurrentIndex(i)
+            assert label.text() == formats.description(name)
+    dialog.nav_format.setCurrentText("sbet")  # radians and metres: fixed by the format
+    assert not dialog.nav_unit.isEnabled() and not dialog.nav_height.isEnabled()
+    assert dialog.events_path.isEnabled()
+    dialog.nav_format.setCurrentText("text")
+    assert dialog.nav_unit.isEnabled() and dialog.nav_height.isEnabled()
+
+
+def test_new_project_dialog_height_units(qtbot, project_path):
+    folder = project_path.parent
+    dialog = NewProjectDialog()
+    qtbot.addWidget(dialog)
+    fill(dialog, folder)
+    data = dialog.project_data()
+    assert "height_unit" not in data["at"] and "height_unit" not in data["navigation"]
+    dialog.at_height.setCurrentIndex(dialog.at_height.findData("us-ft"))
+    dialog.nav_height.setCurrentIndex(dialog.nav_height.findData("m"))
+    data = dialog.project_data()
+    assert data["at"]["height_unit"] == "us-ft" and data["navigation"]["height_unit"] == "m"
+    assert dialog.update_preview()  # the AT heights of the sample now read as feet
+    z = float(dialog.preview.toPlainText().splitlines()[2].split()[3])
+    assert z == pytest.approx(870.8118 * 1200 / 3937, abs=1e-3)
+    dialog.nav_format.setCurrentText("sbet")
+    data = dialog.project_data()
+    assert "height_unit" not in data["navigation"] and "angle_unit" not in data["navigation"]
+
+
+def test_new_project_dialog_preview_shows_a_header_that_contradicts(qtbot, project_path):
+    folder = project_path.parent
+    bad = folder / "reference.txt"
+    bad.write_text("#Label X/Easting Y/Northing Z/Altitude Yaw Pitch Roll\n"
+                   "01001 608218.1882 6567101.7310 870.8118 94.1 0.7 -0.4\n")
+    dialog = NewProjectDialog()
+    qtbot.addWidget(dialog)
+    fill(dialog, folder)
+    dialog.at_path.setText(str(bad))
+    dialog.at_format.setCurrentText("metashape-opk")
+    assert not dialog.update_preview()
+    text = dialog.preview.toPlainText()
+    assert text.startswith(f"error: {bad}:1: header names Yaw Pitch Roll")
+    assert "Metashape reference export" in text

@@ -2,7 +2,9 @@
 
 The dialog builds a project dictionary, checks it with :meth:`Project.validate`
 (the CRS with pyproj), shows the first parsed rows of both files, and on OK
-saves it as a ``.dgcal`` with input paths relative to the project file.
+saves it as a ``.dgcal`` with input paths relative to the project file. The
+format choices, their descriptions (under each choice and as tooltips) and the
+height units come from the table of formats (:mod:`dgcalib_gui.io.formats`).
 """
 
 from __future__ import annotations
@@ -31,16 +33,45 @@ from PySide6.QtWidgets import (
 from ..core.frames import parse_crs
 from ..core.geometry import FRAMES
 from ..errors import InputError
+from ..io import formats
+from ..io.formats import AT_FORMATS, HEIGHT_UNITS, NAVIGATION_FORMATS, TRAJECTORY_FORMATS
 from ..io.loader import read_project_files
-from ..io.project import ANGLE_UNITS, AT_FORMATS, NAV_FORMATS, PROJECT_SUFFIX, Project
+from ..io.project import PROJECT_SUFFIX, Project
+from ..io.units import ANGLE_UNITS
 
 PREVIEW_ROWS = 5
-TRAJECTORY_FORMATS = ("sbet", "trajectory-text")
+#: The height-unit choice that writes no key: the heights follow the CRS.
+FOLLOW_CRS = "follow the CRS"
 
 
 def _combo(items) -> QComboBox:
     box = QComboBox()
     box.addItems(list(items))
+    return box
+
+
+def _format_combo(names) -> tuple[QComboBox, QLabel]:
+    """A combo of format names (descriptions as tooltips) and a label describing the choice."""
+    box = _combo(names)
+    for i, name in enumerate(names):
+        box.setItemData(i, formats.description(name), Qt.ItemDataRole.ToolTipRole)
+    label = QLabel()
+    label.setWordWrap(True)
+    label.setStyleSheet("color: #555")
+
+    def describe(name: str) -> None:
+        label.setText(formats.description(name) if name in formats.FORMATS else "")
+
+    box.currentTextChanged.connect(describe)
+    describe(box.currentText())
+    return box, label
+
+
+def _height_combo() -> QComboBox:
+    box = QComboBox()
+    box.addItem(FOLLOW_CRS, None)
+    for key, unit in HEIGHT_UNITS.items():
+        box.addItem(f"{key} ({unit.name})", key)
     return box
 
 
@@ -72,14 +103,16 @@ class NewProjectDialog(QDialog):
         self.name = QLineEdit()
         self.name.setPlaceholderText("e.g. Fredrikstad 1:5000, 2024 installation")
         self.at_path, at_row = self._file_row("AT exterior orientations")
-        self.at_format = _combo(AT_FORMATS)
+        self.at_format, self.at_format_text = _format_combo(AT_FORMATS)
         self.at_unit = _combo(ANGLE_UNITS)
+        self.at_height = _height_combo()
         self.frame = _combo(FRAMES)
         self.origin = QLineEdit()
         self.origin.setPlaceholderText("latitude°, longitude°, height m (frame ltp)")
         self.nav_path, nav_row = self._file_row("GNSS/IMU navigation")
-        self.nav_format = _combo(NAV_FORMATS)
+        self.nav_format, self.nav_format_text = _format_combo(NAVIGATION_FORMATS)
         self.nav_unit = _combo(ANGLE_UNITS)
+        self.nav_height = _height_combo()
         self.events_path, events_row = self._file_row("Exposure events")
         self.crs = QLineEdit("EPSG:32632")
         self.nav_crs = QLineEdit()
@@ -91,14 +124,18 @@ class NewProjectDialog(QDialog):
         form.addRow("Name", self.name)
         form.addRow("AT file", at_row)
         form.addRow("AT format", self.at_format)
+        form.addRow("", self.at_format_text)
         form.addRow("AT angle unit", self.at_unit)
+        form.addRow("AT height unit", self.at_height)
         form.addRow("AT frame", self.frame)
         form.addRow("Tangent-plane origin", self.origin)
         form.addRow("Project CRS (EPSG)", self.crs)
         form.addRow("", self.crs_label)
         form.addRow("Navigation file", nav_row)
         form.addRow("Navigation format", self.nav_format)
+        form.addRow("", self.nav_format_text)
         form.addRow("Navigation angle unit", self.nav_unit)
+        form.addRow("Navigation height unit", self.nav_height)
         form.addRow("Navigation CRS (EPSG)", self.nav_crs)
         form.addRow("Events file (trajectories)", events_row)
 
@@ -143,8 +180,13 @@ class NewProjectDialog(QDialog):
             edit.setText(path)
 
     def _update_enabled(self) -> None:
-        self.events_path.setEnabled(self.nav_format.currentText() in TRAJECTORY_FORMATS)
+        fmt = self.nav_format.currentText()
+        self.events_path.setEnabled(fmt in TRAJECTORY_FORMATS)
         self.origin.setEnabled(self.frame.currentText() == "ltp")
+        self.at_height.setEnabled(self.frame.currentText() != "ltp")  # the plane: metres
+        fixed = fmt in formats.FORMATS and bool(formats.get(fmt).binary)  # SBET: rad, m
+        self.nav_unit.setEnabled(not fixed)
+        self.nav_height.setEnabled(not fixed)
 
     def _check_crs(self) -> bool:
         try:
@@ -180,6 +222,11 @@ class NewProjectDialog(QDialog):
             d["name"] = self.name.text().strip()
         if self.nav_crs.text().strip():
             d["navigation"]["crs"] = normalise_crs(self.nav_crs.text())
+        for section, box in (("at", self.at_height), ("navigation", self.nav_height)):
+            if box.isEnabled() and box.currentData() is not None:
+                d[section]["height_unit"] = box.currentData()
+        if not self.nav_unit.isEnabled():
+            del d["navigation"]["angle_unit"]  # fixed by the format
         if self.nav_format.currentText() in TRAJECTORY_FORMATS and self.events_path.text():
             d["navigation"]["events"] = rel(self.events_path.text())
         if self.frame.currentText() == "ltp":
@@ -207,7 +254,7 @@ class NewProjectDialog(QDialog):
             self.preview.setPlainText(f"error: {exc}")
             return False
         lines = [f"AT: {at.path}: {at.image_id.size} images",
-                 f"  {'id':>10} {'X':>13} {'Y':>13} {'Z':>9} {'omega°':>10} {'phi°':>10}"
+                 f"  {'id':>10} {'X':>13} {'Y':>13} {'Z m':>9} {'omega°':>10} {'phi°':>10}"
                  f" {'kappa°':>10}"]
         opk = np.degrees(at.opk_rad)
         for i in range(min(PREVIEW_ROWS, at.image_id.size)):
@@ -215,7 +262,7 @@ class NewProjectDialog(QDialog):
             lines.append(f"  {at.image_id[i]:>10} {x:13.3f} {y:13.3f} {z:9.3f} "
                          f"{opk[i, 0]:10.5f} {opk[i, 1]:10.5f} {opk[i, 2]:10.5f}")
         lines += ["", f"navigation: {nav.path}: {nav.image_id.size} records",
-                  f"  {'id':>10} {'time s':>12} {'pos 1':>13} {'pos 2':>13} {'h':>9} "
+                  f"  {'id':>10} {'time s':>12} {'pos 1':>13} {'pos 2':>13} {'h m':>9} "
                   f"{'roll°':>9} {'pitch°':>9} {'head°':>9}"]
         rph = np.degrees(nav.rph_rad)
         for i in range(min(PREVIEW_ROWS, nav.image_id.size)):
