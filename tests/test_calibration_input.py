@@ -91,15 +91,17 @@ def test_everything_the_writer_writes_is_read_back(full, tmp_path):
 
 
 def test_every_key_with_a_wrong_type_or_a_typo_is_named(full, tmp_path):
+    full = dict(full, images=full["images"][:4])   # a short file: 200 copies of it
     paths = [p for p, _, _ in walk(full)]
     assert len(paths) > 90
+    text = json.dumps(full)
     for i, path in enumerate(paths):
-        bad = copy.deepcopy(full)
+        bad = json.loads(text)   # a deep copy, fast
         parent, key = next((par, k) for p, par, k in walk(bad) if p == path)
         parent[key] = wrong_type(parent[key])
         msg = error_of(tmp_path, bad, f"t{i}.json")
         assert msg.startswith(path) and ("expected" in msg or "is not" in msg), (path, msg)
-        typo = copy.deepcopy(full)
+        typo = json.loads(text)
         parent, key = next((par, k) for p, par, k in walk(typo) if p == path)
         parent[key + "x"] = parent.pop(key)
         msg = error_of(tmp_path, typo, f"u{i}.json")
