@@ -328,3 +328,18 @@ def test_real_odm_geographic_file_without_time(tmp_path):
     rows = [line.split() for line in path.read_text().splitlines()[1:]]
     np.testing.assert_array_equal(rec.position, [[float(v) for v in r[1:4]] for r in rows])
     assert rec.time_s is None
+
+
+def test_messages_name_the_block_of_a_multi_block_project(tmp_path, capsys):
+    good = at_text("id X Y Z omega phi kappa")
+    (tmp_path / "a.txt").write_text(good)
+    (tmp_path / "b.txt").write_text(at_text(METASHAPE_REF))
+    (tmp_path / "nav.txt").write_text(NAV)
+    p = tmp_path / "p.dgcal"
+    p.write_text(json.dumps({"dgcalib_project": 1, "crs": "EPSG:32632", "blocks": [
+        {"id": "a", "at": {"path": "a.txt"}, "navigation": {"path": "nav.txt"}},
+        {"id": "b", "at": {"path": "b.txt"}, "navigation": {"path": "nav.txt"}}]}))
+    line = cli_error(capsys, "info", p)
+    assert line.startswith(f"error: {tmp_path / 'b.txt'}:1: header names Yaw Pitch Roll "
+                           "(columns 5, 6, 7) where blocks[1].at.format 'opk' reads omega phi "
+                           "kappa: this is a Metashape reference export")

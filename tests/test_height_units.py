@@ -163,3 +163,13 @@ def test_trajectory_text_heights_in_feet(tmp_path):
     traj = read_trajectory(path, "trajectory-text", geographic=False, height_unit="us-ft")
     np.testing.assert_allclose(traj.position[:, 2], np.array([3000.0, 3010.0]) * US_FT)
     np.testing.assert_array_equal(traj.position[:, :2], [[984250, 200000], [984300, 200000]])
+
+
+def test_info_names_the_height_units(tmp_path, sim, capsys):
+    from dgcalib_gui import cli
+
+    path = write_block(tmp_path / "ft", sim, CRS_FT, CRS_FT, US_FT, US_FT)
+    assert cli.main(["info", str(path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split(" (")[0] for line in out if " heights: " in line] == [
+        "AT heights: US survey foot", "navigation heights: US survey foot"]
