@@ -197,3 +197,30 @@ def test_canonical_header_reads_and_every_swap_is_refused(tmp_path, name, varian
                 mapping = json.loads(found.group(1))
                 got = read(name, variant, path, columns=mapping)
                 np.testing.assert_array_equal(numbers(got), ref)
+
+
+def test_the_project_validation_accepts_the_table_s_formats_and_roles():
+    from dgcalib_gui.io.project import Project
+
+    def validate(at=None, navigation=None):
+        d = {"dgcalib_project": 1, "crs": "EPSG:32632",
+             "at": {"path": "at.txt", **(at or {})},
+             "navigation": {"path": "nav.txt", **(navigation or {})}}
+        Project(d).validate()
+
+    for name in formats.AT_FORMATS:
+        validate(at={"format": name, "columns": {r: i for i, r in
+                                                 enumerate(formats.column_roles(name))}})
+    for name in formats.NAVIGATION_FORMATS:
+        nav = {"format": name}
+        if name in formats.TRAJECTORY_FORMATS:
+            nav["events"] = "events.txt"
+        if name == "sbet":
+            nav["crs"] = "EPSG:4979"
+        validate(navigation=nav)
+    validate(navigation={"columns": {r: i for i, r in enumerate(formats.column_roles("text"))
+                                     if r not in ("x", "y", "z", "latitude", "longitude")}})
+    for key in formats.HEIGHT_UNITS:
+        validate(at={"height_unit": key}, navigation={"height_unit": key})
+    with pytest.raises(InputError, match="at.format"):
+        validate(at={"format": "bingo"})
