@@ -222,20 +222,13 @@ def cmd_georef(args: argparse.Namespace) -> int:
     _protect(project, (calib_path, "the calibration file (--calibration)"),
              *((p, "a --navigation file") for p in args.navigation),
              *((p, "an --events file") for p in args.events))
-    calib = read_calibration(calib_path)
-    from .core.georef import CalibrationParameters
-    from .errors import InputError
-
-    try:
-        CalibrationParameters.from_dict(calib)
-    except (KeyError, TypeError, IndexError) as exc:
-        raise InputError(calib_path, f"incomplete calibration file (missing {exc})") from None
+    calib = read_calibration(calib_path)  # validated (io/calibration_schema.py)
     run = georef_project(project, calib, frame=args.frame, ltp_origin_deg=args.ltp_origin,
                          apply_shifts=args.apply_shifts,
                          navigation_paths=args.navigation or None,
                          events_paths=args.events or None,
                          sigma_position_m=args.sigma_position_m,
-                         sigma_attitude_deg=args.sigma_attitude_deg)
+                         sigma_attitude_deg=args.sigma_attitude_deg, source=calib_path)
     write_eo(args.output, run.eo, args.format, args.angle_unit, args.label_suffix,
              comments=[f"calibration: {calib_path}"])
     for w in run.warnings:
@@ -256,10 +249,15 @@ def cmd_report(args: argparse.Namespace) -> int:
     project = Project.load(args.project)
     _protect(project, (args.calibration, "the calibration file (--calibration)"))
     calib, warnings = _read_or_calibrate(project, args.calibration)
-    checks = [check_project(project, calib, apply_shifts=False)]
+    source = args.calibration or None
+    checks = [check_project(project, calib, apply_shifts=False, source=source)]
     if (calib.get("system") or {}).get("shifts"):
-        checks.append(check_project(project, calib, apply_shifts=True))
+        checks.append(check_project(project, calib, apply_shifts=True, source=source))
+    # what the calibration took from the project, or where it disagrees with it
+    warnings = list(warnings) + [w for w in checks[0].warnings if w not in warnings]
     write_report(args.output, calib, project, checks, warnings)
+    for w in checks[0].warnings:
+        print(f"warning: {w}")
     for c in checks:
         print("\n".join(c.lines()))
     print(f"written: {args.output}")
@@ -271,7 +269,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .io.compare import compare
 
     a, b = read_calibration(args.a), read_calibration(args.b)
-    print("\n".join(compare(a, b, alpha=args.alpha, k=args.k).lines()))
+    result = compare(a, b, alpha=args.alpha, k=args.k)
+    if result.a_name == result.b_name or "project" not in a or "project" not in b:
+        result.a_name = f"{result.a_name if 'project' in a else 'no project name'} ({args.a})"
+        result.b_name = f"{result.b_name if 'project' in b else 'no project name'} ({args.b})"
+    print("\n".join(result.lines()))
     return EXIT_OK
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import json
 import shutil
 
@@ -81,3 +82,40 @@ def test_strict_exits_3_on_a_warning_and_0_without(sample_copy, tmp_path, capsys
     assert "strict: 1 warning(s)" in captured.err and "no-such-image" in captured.out
     assert json.loads(out.read_text())["warnings"]  # the file is written all the same
     assert main(["calibrate", str(sample_copy), "-o", str(out)]) == EXIT_OK
+
+
+def test_georef_and_report_with_a_boresight_only_certificate(sample_copy, tmp_path, capsys):
+    """A certificate typed in by hand: the project's lever arms are applied, and said so."""
+    d = json.loads(sample_copy.read_text())
+    d["lever_arm"] = {"gnss_antenna_m": [0.0, 0.0, 1.55], "camera_m": [0.0, 0.0, -0.5]}
+    sample_copy.write_text(json.dumps(d))
+    cert = tmp_path / "cert.json"
+    cert.write_text(json.dumps({"dgcalib_calibration": 1, "boresight": {
+        "ex_deg": 0.09, "ey_deg": -0.01, "ez_deg": 0.06}}))
+    eo = tmp_path / "eo.txt"
+    assert main(["georef", str(sample_copy), "--calibration", str(cert), "-o", str(eo)]) == 0
+    out = capsys.readouterr().out
+    assert "lever_arm.gnss_antenna_m" in out and "the project's are applied" in out
+    assert "1.55" in out  # the project's antenna offset, named
+    report = tmp_path / "r.html"
+    assert main(["report", str(sample_copy), "--calibration", str(cert), "-o",
+                 str(report)]) == 0
+    out = capsys.readouterr().out
+    assert "the project's are applied" in out
+    assert "the project's are applied" in html.unescape(report.read_text())
+
+
+def test_georef_refuses_options_it_would_ignore(sample_copy, tmp_path, capsys):
+    calib = tmp_path / "c.json"
+    assert main(["calibrate", str(sample_copy), "-o", str(calib)]) == 0
+    capsys.readouterr()
+    nav = sample_copy.with_name("gnss_imu.txt")
+    for argv, message in (
+        (["--navigation", str(nav), "--events", str(nav)], "--events"),
+        (["--ltp-origin", "59", "10", "0"], "--ltp-origin"),
+    ):
+        code = main(["georef", str(sample_copy), "--calibration", str(calib), "-o",
+                     str(tmp_path / "eo.txt"), *argv])
+        err = capsys.readouterr().err
+        assert code == EXIT_INPUT and f"error: {sample_copy}: {message}" in err, err
+    assert not (tmp_path / "eo.txt").exists()
