@@ -213,3 +213,18 @@ def test_strip_consistency_names_a_strip_10_sigma_off():
     assert sc.worst_strips[0] == "3" and sc.deviating_strips == ["3"]
     assert sc.p_value < 1e-6
     assert res.outlier[m].sum() <= 1  # a strip off as a whole is not image outliers
+
+
+def test_two_images_with_lever_arm_and_dc_is_not_a_linear_algebra_error(two_copy):
+    """Too few images for the outlier rule's scale: equal weights, said in a note (once
+    'Eigenvalues did not converge', naming nothing)."""
+    for name in ("at_5000.txt", "at_10000.txt"):
+        f = two_copy.with_name(name)
+        rows = f.read_text().splitlines()
+        f.write_text("\n".join([r for r in rows if r.startswith("#")]
+                               + [r for r in rows if r and not r.startswith("#")][:1]) + "\n")
+    result = run_project(Project.load(two_copy))
+    system = result.system
+    assert "weighted equally" in " ".join(system.notes)
+    assert system.n_images == 2
+    assert all(np.isfinite(sh.value_m).all() for sh in system.shifts)

@@ -180,7 +180,12 @@ def estimate_system(
     sel = np.flatnonzero(used)
     n = sel.size
     r = residual_m[sel]
-    w = 1.0 / np.maximum(np.asarray(component_sigma_m, float), 1e-6) ** 2  # (3,)
+    sigma_m = np.asarray(component_sigma_m, float)
+    if not np.all(np.isfinite(sigma_m)):  # too few images for the outlier rule's scale
+        notes.append("the residuals' scale is unknown (too few images): dE, dN, dU weighted "
+                     "equally")
+        sigma_m = np.ones(3)
+    w = 1.0 / np.maximum(sigma_m, 1e-6) ** 2  # (3,)
 
     # ---- global parameters: columns G_i (n, 3, p) ----------------------------
     names: list[str] = []
