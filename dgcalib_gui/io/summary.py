@@ -76,16 +76,26 @@ def summary_lines(result: CalibrationResult, unmatched: tuple[list, list] = ([],
     return lines
 
 
+def _num(x, fmt: str, width: int = 0) -> str:
+    """``x`` formatted, or ``-`` (right-aligned in ``width``) when unknown: never ``nan``."""
+    if x is None or not math.isfinite(float(x)):
+        return f"{'-':>{width}}" if width else "-"
+    return format(float(x), fmt)
+
+
 def _param(name: str, p, unit: str, digits: int = 4) -> str:
-    if not p.determinable:
+    if not p.determinable or p.value is None or not math.isfinite(p.value):
         return f"  {name:14} not determinable: {p.reason}"
-    sigma = "-" if p.sigma is None else f"{p.sigma:.{digits}f}"
-    return f"  {name:14} {p.value:+.{digits}f} {unit} +- {sigma}"
+    return f"  {name:14} {p.value:+.{digits}f} {unit} +- {_num(p.sigma, f'.{digits}f')}"
 
 
 def system_lines(system) -> list[str]:
-    """The system calibration: lever arm, dc, shifts, drift, strip consistency."""
-    out = [f"system calibration (shift model {system.shift_model}, sigma0 {system.sigma0:.3f}):"]
+    """The system calibration: lever arm, dc, shifts, drift, strip consistency.
+
+    Unknown values (a sigma from too few images) are printed as ``-``.
+    """
+    out = [f"system calibration (shift model {system.shift_model}, sigma0 "
+           f"{_num(system.sigma0, '.3f')}):"]
     for name, p in zip(("lever arm dx", "lever arm dy", "lever arm dz"), system.lever_arm):
         out.append(_param(name, p, "m", 4))
     if system.dc_mm is not None:
@@ -96,24 +106,23 @@ def system_lines(system) -> list[str]:
                    + ("   drift E, N, U (m/h)" if drift else ""))
         for sh in system.shifts[:50]:
             v, sg = sh.value_m, sh.sigma_m
-            row = (f"  {sh.id:14}{v[0]:+8.3f} {v[1]:+8.3f} {v[2]:+8.3f}  "
-                   f"{sg[0]:8.3f} {sg[1]:8.3f} {sg[2]:8.3f}")
+            row = (f"  {sh.id:14}" + " ".join(_num(x, "+8.3f", 8) for x in v) + "  "
+                   + " ".join(_num(x, "8.3f", 8) for x in sg))
             if drift:
-                d = sh.drift_m_per_h
-                row += f"   {d[0]:+7.3f} {d[1]:+7.3f} {d[2]:+7.3f}"
+                row += "   " + " ".join(_num(x, "+7.3f", 7) for x in sh.drift_m_per_h)
             out.append(row)
         if len(system.shifts) > 50:
             out.append(f"  ... {len(system.shifts) - 50} more in the calibration file")
     for d in system.boresight_drift:
         flags = ", ".join(n for n, f in zip(("ex", "ey", "ez"), d.significant) if f) or "none"
-        out.append(f"  boresight drift, block {d.block} ({d.duration_h:.2f} h): "
-                   + ", ".join(f"{v:+.4f} +- {s:.4f}" for v, s in zip(d.value_deg_per_h,
-                                                                     d.sigma_deg_per_h))
+        out.append(f"  boresight drift, block {d.block} ({_num(d.duration_h, '.2f')} h): "
+                   + ", ".join(f"{_num(v, '+.4f')} +- {_num(s, '.4f')}"
+                               for v, s in zip(d.value_deg_per_h, d.sigma_deg_per_h))
                    + f" deg/h; significant at 1%: {flags}")
     sc = system.strip_consistency
     if sc is not None and sc.dof > 0:
-        out.append(f"  strip consistency: chi2 {sc.chi2:.1f} on {sc.dof} dof, p = "
-                   f"{sc.p_value:.3g}; worst strips: {', '.join(sc.worst_strips)}"
+        out.append(f"  strip consistency: chi2 {_num(sc.chi2, '.1f')} on {sc.dof} dof, p = "
+                   f"{_num(sc.p_value, '.3g')}; worst strips: {', '.join(sc.worst_strips)}"
                    + (f"; deviating: {', '.join(sc.deviating_strips)}"
                       if sc.deviating_strips else ""))
     out += [f"  note: {n}" for n in system.notes]
