@@ -55,6 +55,11 @@ def _n(v, digits: int = 6, sign: bool = False) -> str:
     return f"{v:+.{digits}f}" if sign else f"{v:.{digits}f}"
 
 
+def _g(v) -> str:
+    """``v`` in ``.3g``, or a dash when unknown (null)."""
+    return "&ndash;" if v is None or not np.isfinite(v) else f"{v:.3g}"
+
+
 def _table(head: list[str], rows: list[list[str]], tid: str = "", numeric_from: int = 1) -> str:
     h = "".join(f"<th>{c}</th>" for c in head)
     body = []
@@ -258,7 +263,7 @@ def _system(calib: dict) -> str:
     sc = sy.get("strip_consistency")
     if sc and sc.get("dof"):
         out += ("<h3>Strip consistency</h3><p>chi-square " + _n(sc.get("chi2"), 1)
-                + f" on {sc['dof']} degrees of freedom, p = {sc.get('p_value'):.3g}; worst "
+                + f" on {sc['dof']} degrees of freedom, p = {_g(sc.get('p_value'))}; worst "
                 "strips: " + escape(", ".join(sc.get("worst_strips") or []))
                 + ("; <span class='bad'>deviating: " + escape(", ".join(
                     sc["deviating_strips"])) + "</span>" if sc.get("deviating_strips") else "")
