@@ -157,17 +157,13 @@ def test_docs_formats_md_is_generated_from_the_table():
 # --------------------------------------------------- every format, every variant
 
 
-@pytest.mark.parametrize(("name", "variant"), TEXT_CASES)
-def test_example_of_the_table_is_read_by_its_reader(tmp_path, name, variant):
+@pytest.mark.parametrize("name", [f.name for f in formats.FORMATS.values() if f.layouts])
+def test_example_of_the_table_is_read_by_its_reader(tmp_path, name):
     fmt = formats.get(name)
-    text = fmt.example
-    if variant == formats.PROJECTED and "latitude" in text.splitlines()[0]:
-        pytest.skip("the example is geographic")
-    if variant == formats.GEOGRAPHIC and "latitude" not in text.splitlines()[0]:
-        pytest.skip("the example is projected")
+    geographic = "latitude" in fmt.example.splitlines()[0]
     path = tmp_path / "example.txt"
-    path.write_text(text + "\n")
-    rec = read(name, variant, path)
+    path.write_text(fmt.example + "\n")
+    rec = read(name, fmt.variant_of(geographic), path)
     assert len(rec.time_s if hasattr(rec, "time_s") else rec.image_id) >= 1
 
 
