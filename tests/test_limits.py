@@ -98,3 +98,18 @@ def test_cli_navigation_position_the_crs_cannot_take(tmp_path, capsys):
     assert err == [f"error: {tmp_path / 'nav.txt'}:3: easting, northing 5e+08, 6.6e+06 is no "
                    "position of EPSG:32632 (the transformation gives no latitude and longitude)"
                    "; check the CRS and the column order"]
+
+
+def test_cli_at_position_the_grid_cannot_take(tmp_path, capsys):
+    """Easting 1e8 m is within the limit but no position of UTM zone 32 (before: the
+    image was used with pc_residual_m [null, null, null] and numpy warnings)."""
+    rows = [f"{i} {500000 + 100 * i} 6600000 900 0.1 0.2 90" for i in range(1, 9)]
+    nav = [f"{i} {100 + i} {500000 + 100 * i} 6600000 902 0.1 0.2 90" for i in range(1, 9)]
+    rows[3] = rows[3].replace("500400", "100000000")
+    p = _project(tmp_path, rows, nav)
+    assert cli.main(["calibrate", p]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: {tmp_path / 'at.txt'}:5: X, Y 1e+08, 6.6e+06 is no position of "
+                   "EPSG:32632 (the projection gives no latitude and longitude); check the CRS "
+                   "and the column order"]
+    assert not (tmp_path / "p.calibration.json").exists()

@@ -20,7 +20,13 @@ from pathlib import Path
 import numpy as np
 
 from ..core import parallel
-from ..core.frames import Ellipsoid, crs_height_unit, navigation_to_geodetic, parse_crs
+from ..core.frames import (
+    Ellipsoid,
+    GridFrame,
+    crs_height_unit,
+    navigation_to_geodetic,
+    parse_crs,
+)
 from ..core.geometry import Observations
 from ..errors import InputError
 from . import formats
@@ -137,9 +143,37 @@ def read_project_at(project: Project, block: Block | None = None) -> ATRecords:
         raise InputError(block.at_path, f"file not found ({block.prefix}at.path in "
                          f"{project.path})")
     unit, why = _at_height_unit(project, block)
-    return read_at(block.at_path, format=at["format"], angle_unit=at["angle_unit"],
-                   columns=at["columns"], height_unit=unit, height_why=why,
-                   key=f"{block.prefix}at")
+    records = read_at(block.at_path, format=at["format"], angle_unit=at["angle_unit"],
+                      columns=at["columns"], height_unit=unit, height_why=why,
+                      key=f"{block.prefix}at")
+    if at["frame"] == "grid":
+        _check_grid(records, project.crs)
+    return records
+
+
+def _check_grid(at: ATRecords, crs_text: str) -> None:
+    """Refuse AT positions the grid does not take to a latitude and longitude.
+
+    Only the extreme positions (of E, N, E + N, E - N: at most 8) are transformed:
+    a position no projection inverts lies far out, where these are (cheap on every
+    run; the geometry transforms them all later).
+    """
+    en = at.xyz_m[:, :2]
+    if not len(en):
+        return
+    sums = (en[:, 0] + en[:, 1], en[:, 0] - en[:, 1])
+    rows = np.unique([f(c) for c in (en[:, 0], en[:, 1], *sums) for f in (np.argmin, np.argmax)])
+    try:
+        grid = GridFrame(crs_text)
+    except ValueError:
+        return  # (not projected: the project validation says so)
+    lat, lon = grid.to_geodetic(en[rows])
+    bad = ~(np.isfinite(lat) & np.isfinite(lon))
+    if bad.any():
+        r = int(rows[np.flatnonzero(bad)[0]])
+        raise InputError(at.path, f"X, Y {en[r, 0]:.6g}, {en[r, 1]:.6g} is no position of "
+                         f"{crs_text} (the projection gives no latitude and longitude); check "
+                         "the CRS and the column order", line=int(at.line[r]))
 
 
 def read_project_files(project: Project,
