@@ -102,6 +102,25 @@ def test_drone_gimbal_noise_gives_no_diagnostic(seed):
     assert max(s.off_deg for s in res.strips) < 1.0  # what the 5-deg gross threshold sits on
 
 
+def test_drone_strip_with_reversed_yaw_is_left_out():
+    """The issue's DJI case: one strip's gimbal yaw reversed (its ex near -180 deg)."""
+    cfg = SimConfig(scale=2000, n_strips=6, images_per_strip=8, n_cross_strips=2, n_gross=2,
+                    seed=1, mounting=M_DJI, boresight_deg=(0.3, -0.2, 0.4),
+                    sigma_imu_deg=(0.5, 0.5, 0.5), sigma_at_deg=(0.05, 0.05, 0.05))
+    sim = simulate(cfg)
+    obs = observations(sim)
+    m = sim.strip == 2
+    obs.nav_rph_rad[m, 2] = np.mod(obs.nav_rph_rad[m, 2] + np.pi, 2 * np.pi)
+    res = calibrate(obs, settings(cfg))
+    s2 = next(s for s in res.strips if s.id == "2")
+    # its misalignment is turned by 180 deg (about the vertical: ez here, level; ex for a
+    # nadir gimbal, whose body x is the vertical, as in the issue's -178.5 deg)
+    assert abs(np.degrees(s2.angles_rad[2])) > 175 and s2.off_deg == pytest.approx(180, abs=2)
+    assert codes(res) == ["strip-gross"] and "probably reversed" in res.diagnostics[0].message
+    est, sigma = np.degrees(res.block_angles_rad), np.degrees(res.block_sigma_rad)
+    assert np.all(np.abs(est - cfg.boresight_deg) < 3 * sigma) and np.all(sigma < 0.1)
+
+
 def test_sample_projects_give_no_diagnostic():
     names = sorted(p.parent.name for p in SAMPLES.glob("*/project.dgcal"))
     assert len(names) == 8

@@ -77,6 +77,10 @@ def test_cli_reversed_strip_warns_and_marks_it(reversed_project, tmp_path, capsy
     assert [d["code"] for d in calib["diagnostics"]] == ["strip-gross"]
     assert calib["diagnostics"][0]["severity"] == "warning"
     assert warns[0][len("warning: "):] in calib["warnings"]
+    # for pipelines: --strict exits 3 on the warning, the calibration still written
+    out.unlink()
+    assert main(["calibrate", str(reversed_project), "-o", str(out), "--strict"]) == 3
+    assert out.exists() and "strict: 1 warning(s)" in capsys.readouterr().err
 
 
 def test_summary_forced_strip(reversed_project):
