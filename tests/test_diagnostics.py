@@ -363,6 +363,10 @@ def test_strip_with_reversed_heading_is_left_out_with_a_warning(sim):
     np.testing.assert_array_equal(res.outlier_scale, off.outlier_scale)  # the rule's, too
     assert res.system.strip_consistency.chi2 == pytest.approx(off.system.strip_consistency.chi2)
 
+    # the one-shot method has no rotation mean of its own: the strips' chordal means
+    lin = calibrate(obs, settings(method="paper-linear"))
+    assert codes(lin) == ["strip-gross"] and not lin.used[m].any()
+
     forced = calibrate(obs, settings(strips=StripSettings(include=["3"])))
     assert codes(forced) == ["strip-forced"]
     assert "forced into the block estimate by strips.include" in forced.diagnostics[0].message
