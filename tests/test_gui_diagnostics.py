@@ -50,5 +50,6 @@ def test_main_window_shows_the_warning_and_the_error(qtbot, window, errors, tmp_
     with qtbot.waitSignal(window.runner.errorOccurred, timeout=TIMEOUT):
         window.open_project(bad, run_calibration=True)
     assert len(errors) == 1
+    assert errors[0][0] == "The inputs do not describe one flight"
     assert "latitude and longitude swapped" in errors[0][1]
     assert "latitude and longitude swapped" in window.log.toPlainText()

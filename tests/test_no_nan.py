@@ -207,8 +207,6 @@ def test_every_output_of_a_degenerate_calibration(degenerate, tmp_path, capsys):
     assert not NONFINITE.search(out.encode()), out
 
 
-@pytest.mark.xfail(reason="io/summary.py (not this helper's) prints 'nan' for unknown sigmas "
-                          "and shifts; reported to the lead", strict=False)
 def test_calibrate_summary_prints_no_nan(degenerate, tmp_path, capsys):
     assert main(["calibrate", str(degenerate / "p.dgcal"), "-o", str(tmp_path / "c.json")]) == 0
     out = capsys.readouterr().out

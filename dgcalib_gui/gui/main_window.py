@@ -27,6 +27,7 @@ from PySide6.QtWidgets import (
 
 import dgcalib_gui
 
+from ..core.diagnostics import ImplausibleInput
 from ..errors import InputError
 from ..io import atomic
 from ..io.project import PROJECT_SUFFIX, Project
@@ -333,6 +334,9 @@ class MainWindow(WindowDialogs, QMainWindow):
     def _on_error(self, exc: object, tb: str) -> None:
         if isinstance(exc, InputError):
             self.show_input_error(exc)
+        elif isinstance(exc, ImplausibleInput):
+            self.log.log(f"inputs: {exc}", "error")
+            self.show_error(self, "The inputs do not describe one flight", str(exc))
         elif isinstance(exc, ValueError):
             self.log.log(f"settings: {exc}", "error")
             self.show_error(self, "Settings cannot be applied", str(exc))

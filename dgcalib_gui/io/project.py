@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..core.calibration import CalibrationSettings, StripSettings
-from ..core.diagnostics import BlockInputs, InputDescription
+from ..core.diagnostics import InputDescription
 from ..core.frames import parse_crs
 from ..core.geometry import FrameSettings
 from ..core.rotations import is_rotation
@@ -458,15 +458,7 @@ class Project:
 
     def input_description(self) -> InputDescription:
         """What the project claims about each block's inputs (for the diagnostics)."""
-        out = {}
-        for b in self.blocks:
-            at, nav = b.at, b.navigation
-            out[b.id] = BlockInputs(
-                at_angle_unit=at["angle_unit"],
-                nav_angle_unit=None if nav["format"] == "sbet" else nav["angle_unit"],
-                nav_crs=nav["crs"], nav_format=nav["format"],
-                time_offset_s=float(nav["time_offset_s"]))
-        return InputDescription(out)
+        return InputDescription.of_blocks(self.blocks)
 
     # ---- edits (the GUI's checkboxes) ---------------------------------------
     def set_strip_enabled(self, strip_id: str, enabled: bool) -> bool:
