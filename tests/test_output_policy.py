@@ -244,3 +244,37 @@ def test_a_device_as_the_project_file_is_refused(node, capsys):
 def test_a_folder_as_the_project_file_is_refused(tmp_path, capsys):
     code, err = _run(["calibrate", tmp_path], capsys)
     assert code == EXIT_INPUT and "is a folder, not a project file" in err
+
+
+@pytest.mark.parametrize("kind", ["fifo", "folder", "devnull"])
+def test_an_input_that_is_not_a_regular_file_is_named_so(proj, kind, capsys):
+    at = proj.parent / "at_eo.txt"
+    at.unlink()
+    if kind == "fifo":
+        os.mkfifo(at)
+        expected = "is a FIFO (named pipe), not a regular file (at.path in"
+    elif kind == "folder":
+        at.mkdir()
+        expected = "is a folder, not a regular file (at.path in"
+    else:
+        if not os.path.exists("/dev/null"):
+            pytest.skip("no /dev/null")
+        at.symlink_to("/dev/null")
+        expected = "is a character device, not a regular file (at.path in"
+    t0 = time.monotonic()
+    code, err = _run(["calibrate", proj], capsys)
+    assert code == EXIT_INPUT and time.monotonic() - t0 < 10.0
+    assert expected in err and "not found" not in err
+
+
+def test_a_huge_sparse_input_is_refused_without_reading_it(proj, capsys):
+    import resource
+
+    at = proj.parent / "at_eo.txt"
+    with open(at, "r+b") as f:  # 2 GB, nearly all of it a hole: no disk, no reading
+        f.truncate(2 * 1024**3)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # kiB
+    code, err = _run(["calibrate", proj], capsys)
+    grown_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+    assert code == EXIT_INPUT and "2.0 GiB is more than a file can be here" in err
+    assert grown_kib < 0.1 * 2 * 1024**2  # under 10 % of the file size

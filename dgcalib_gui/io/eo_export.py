@@ -76,8 +76,6 @@ from ..core.georef import (
     georef_check,
     left_out_note,
 )
-from ..errors import InputError
-from .at_readers import read_at
 from .atomic import atomic_write_text
 from .loader import read_project_navigation
 from .project import TRAJECTORY_FORMATS, Project
@@ -250,14 +248,9 @@ def project_at(project: Project) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     Ids found in more than one block are named ``BLOCK/ID`` as the loader does.
     """
-    recs = []
-    for block in project.blocks:
-        at = block.at
-        if not block.at_path.is_file():
-            raise InputError(block.at_path, f"file not found ({block.prefix}at.path in "
-                             f"{project.path})")
-        recs.append((block.id, read_at(block.at_path, format=at["format"],
-                                       angle_unit=at["angle_unit"], columns=at["columns"])))
+    from .loader import read_project_at  # (heights in metres, as the loader reads them)
+
+    recs = [(block.id, read_project_at(project, block)) for block in project.blocks]
     ids = [r.image_id.astype(str) for _, r in recs]
     if len(recs) > 1:
         uniq, counts = np.unique(np.concatenate(ids), return_counts=True)

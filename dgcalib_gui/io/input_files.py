@@ -31,16 +31,18 @@ def _kind(mode: int) -> str:
 
 
 def regular_file(path: str | os.PathLike, what: str = "file",
-                 max_bytes: int | None = MAX_TEXT_BYTES) -> os.stat_result:
+                 max_bytes: int | None = MAX_TEXT_BYTES, where: str = "") -> os.stat_result:
     """``os.stat`` of an input that is a regular file within ``max_bytes``.
 
     Parameters
     ----------
     path : path-like
     what : str
-        What the file is, for the messages (``"AT file (at.path in P.dgcal)"``).
+        What the file is, for the messages (``"project file"``).
     max_bytes : int or None
         Size limit; None for none (memory-mapped binary files).
+    where : str
+        Which key names it, for the messages (``"at.path in P.dgcal"``).
 
     Raises
     ------
@@ -48,18 +50,20 @@ def regular_file(path: str | os.PathLike, what: str = "file",
         ``FILE: WHAT not found``, ``FILE: is a FIFO (named pipe), not a WHAT``,
         ``FILE: 2.0 GiB is more than WHAT can be (at most 1.0 GiB)``, ...
     """
+    named = f" ({where})" if where else ""
     try:
         st = os.stat(path)  # follows links; never opens the file
     except FileNotFoundError:
-        raise InputError(path, f"{what} not found") from None
+        raise InputError(path, f"{what} not found{named}") from None
     except (OSError, ValueError) as exc:
-        raise InputError(path, f"cannot read the {what}: "
+        raise InputError(path, f"cannot read the {what}{named}: "
                          f"{getattr(exc, 'strerror', None) or exc}") from None
     if not stat.S_ISREG(st.st_mode):
-        raise InputError(path, f"is {_kind(st.st_mode)}, not a {what} (a regular file)")
+        wanted = "a regular file" if what == "file" else f"a {what} (a regular file)"
+        raise InputError(path, f"is {_kind(st.st_mode)}, not {wanted}{named}")
     if max_bytes is not None and st.st_size > max_bytes:
         raise InputError(path, f"{_size(st.st_size)} is more than a {what} can be here (at "
-                         f"most {_size(max_bytes)}); is it the right file?")
+                         f"most {_size(max_bytes)}){named}; is it the right file?")
     return st
 
 

@@ -33,6 +33,7 @@ from . import formats
 from .at_readers import ATRecords, read_at
 from .checks import input_warnings
 from .formats import TRAJECTORY_FORMATS, HeightUnit
+from .input_files import MAX_TEXT_BYTES, regular_file
 from .navigation_readers import NavigationRecords, read_navigation
 from .project import Block, Project
 from .text_columns import id_keys
@@ -135,13 +136,17 @@ def _navigation_height_unit(block: Block) -> tuple[HeightUnit, str]:
     return height_unit_of(nav, key, nav["crs"])
 
 
+def _regular(path: Path, key: str, project: Project, binary: bool = False) -> None:
+    """An input named by ``key`` must be a regular file of a size the readers hold
+    (io/input_files.py); a binary trajectory is memory-mapped, so any size."""
+    regular_file(path, "file", None if binary else MAX_TEXT_BYTES, f"{key} in {project.path}")
+
+
 def read_project_at(project: Project, block: Block | None = None) -> ATRecords:
     """The AT file of a block (default: the first), heights in metres."""
     block = project.blocks[0] if block is None else block
     at = block.at
-    if not block.at_path.is_file():
-        raise InputError(block.at_path, f"file not found ({block.prefix}at.path in "
-                         f"{project.path})")
+    _regular(block.at_path, f"{block.prefix}at.path", project)
     unit, why = _at_height_unit(project, block)
     records = read_at(block.at_path, format=at["format"], angle_unit=at["angle_unit"],
                       columns=at["columns"], height_unit=unit, height_why=why,
@@ -185,8 +190,8 @@ def read_project_files(project: Project,
     block = project.blocks[0] if block is None else block
     for key, path in ((f"{block.prefix}at.path", block.at_path),
                       (f"{block.prefix}navigation.path", block.navigation_path)):
-        if not path.is_file():
-            raise InputError(path, f"file not found ({key} in {project.path})")
+        _regular(path, key, project, binary=block.navigation["format"] == "sbet"
+                 and key.endswith("navigation.path"))
     # The two files side by side (numpy releases the GIL); an error of the AT file is
     # raised before one of the navigation file, as when read one after the other.
     at_records, nav_records = parallel.run(
@@ -202,17 +207,14 @@ def read_project_navigation(project: Project, block: Block | None = None) -> Nav
     nav = block.navigation
     strips = project.strips
     strip_column = strips["column"] if strips["mode"] == "column" else None
-    if not block.navigation_path.is_file():
-        raise InputError(block.navigation_path,
-                         f"file not found ({block.prefix}navigation.path in {project.path})")
+    _regular(block.navigation_path, f"{block.prefix}navigation.path", project,
+             binary=nav["format"] == "sbet")
     nav_crs = parse_crs(nav["crs"])
     unit, why = _navigation_height_unit(block)
     key = f"{block.prefix}navigation"
     if nav["format"] in TRAJECTORY_FORMATS:
         events = block.events_path
-        if events is None or not events.is_file():
-            raise InputError(events, f"file not found ({block.prefix}navigation.events in "
-                             f"{project.path})")
+        _regular(events, f"{block.prefix}navigation.events", project)
         return load_trajectory_navigation(
             block.navigation_path, events, format=nav["format"],
             angle_unit=nav["angle_unit"], columns=nav["columns"],
