@@ -1,8 +1,8 @@
 """The strict project schema: every key with a wrong type and with a typo names its key path.
 
-The walk goes over the schema itself (io/schema.py), so a key added later is
-tested by being added; the expected messages are written here, not taken from
-the code under test.
+The walk goes over the schema itself (io/schema.py; its value types are
+io/schema_nodes.py's), so a key added later is tested by being added; the expected
+messages are written here, not taken from the code under test.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import pytest
 
 from dgcalib_gui.errors import InputError
 from dgcalib_gui.io import schema
+from dgcalib_gui.io import schema_nodes as nodes
 from dgcalib_gui.io.project import Project
 
 COLUMNS_AT = {"image_id": 0, "x": 1, "y": 2, "z": 3, "omega": 4, "phi": 5, "kappa": 6}
@@ -53,34 +54,34 @@ BASE_BLOCKS = {
 }
 
 
-def _wrong(node: schema.Node):
+def _wrong(node: nodes.Node):
     """A value of the wrong type for ``node``."""
-    if isinstance(node, schema.Nullable):
+    if isinstance(node, nodes.Nullable):
         return _wrong(node.node)
-    if isinstance(node, (schema.Number, schema.Integer)):
+    if isinstance(node, (nodes.Number, nodes.Integer)):
         return "12"
-    if isinstance(node, (schema.Text, schema.Choice)):
+    if isinstance(node, (nodes.Text, nodes.Choice)):
         return 12
-    if isinstance(node, schema.Boolean):
+    if isinstance(node, nodes.Boolean):
         return "yes"
-    if isinstance(node, (schema.Section, schema.MapOf)):
+    if isinstance(node, (nodes.Section, nodes.MapOf)):
         return [1, 2]
-    if isinstance(node, (schema.ListOf, schema.Matrix3, schema.LtpOrigin)):
+    if isinstance(node, (nodes.ListOf, nodes.Matrix3, nodes.LtpOrigin)):
         return {"a": 1}
-    if isinstance(node, schema.AnyOf):
+    if isinstance(node, nodes.AnyOf):
         return True
     raise AssertionError(f"no wrong value for {node!r}")
 
 
-def _walk(section: schema.Section, path: tuple = ()):
+def _walk(section: nodes.Section, path: tuple = ()):
     """(path parts, Key) of every key; list items of sections at index 0."""
     for key, spec in section.keys.items():
         here = path + (key,)
         yield here, spec
-        node = spec.node.node if isinstance(spec.node, schema.Nullable) else spec.node
-        if isinstance(node, schema.Section):
+        node = spec.node.node if isinstance(spec.node, nodes.Nullable) else spec.node
+        if isinstance(node, nodes.Section):
             yield from _walk(node, here)
-        elif isinstance(node, schema.ListOf) and isinstance(node.item, schema.Section):
+        elif isinstance(node, nodes.ListOf) and isinstance(node.item, nodes.Section):
             yield from _walk(node.item, here + (0,))
 
 
@@ -268,7 +269,7 @@ def test_reference_in_docs_is_the_schemas():
         "docs/project-file.md is stale: python -m dgcalib_gui.io.schema prints the table")
 
 
-NOT_NULL = [(p, s) for p, s in KEYS if not isinstance(s.node, schema.Nullable)]
+NOT_NULL = [(p, s) for p, s in KEYS if not isinstance(s.node, nodes.Nullable)]
 
 
 @pytest.mark.parametrize("parts", [p for p, _ in NOT_NULL], ids=[_text(p) for p, _ in NOT_NULL])

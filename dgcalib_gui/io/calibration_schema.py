@@ -82,162 +82,273 @@ A quantity marked determinable must have a value (``system.lever_arm_correction_
 
 from __future__ import annotations
 
+import itertools
 import json
+import math
 import os
 import re
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
-from .calibration_nodes import (
+from .schema_nodes import (
     Boolean,
-    Crs,
-    Images,
+    Choice,
     Integer,
     Invalid,
+    Key,
     ListOf,
     LtpOrigin,
+    Matrix3,
     Node,
-    Notes,
+    Nullable,
     Number,
-    Rotation,
     Section,
+    Style,
     Text,
-    Vector,
-    expected_error,
     kind_of,
     nearest,
-    shown,
 )
 
 FORMAT_VERSION = 1
 DEFINITION = "R_c^b = Rx(ex) Ry(ey) Rz(ez) M"
 SHIFT_MODELS = ("none", "common", "block", "strip", "strip-drift")
 
+#: How the calibration file's messages are worded (:class:`.schema_nodes.Style`).
+STYLE = Style(json_values=True, null_kind=True, or_null=True, tuples=True, float_range=True,
+              and_ranges=True, plural_lists=True, typed_choices=True, file_order=True,
+              needs="a calibration file", known_keys="known keys")
+
+
+# ---------------------------------------------------------------- value types
+# The calibration file's own; the ones both schemas use are in schema_nodes.py.
+
+
+@dataclass
+class Crs(Text):
+    """Text that pyproj reads as a CRS (pyproj imported when one is checked)."""
+
+    what: str = 'a CRS such as "EPSG:32632"'
+
+    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+        super().check(value, path, style, what)
+        from ..core.frames import parse_crs
+
+        try:
+            parse_crs(value)
+        except Exception:  # pyproj.exceptions.CRSError and friends
+            raise style.fail(f"{path}: unknown CRS {style.show(value)}") from None
+
+
+class Rotation(Matrix3):
+    """A 3x3 rotation: rows orthonormal, determinant +1 (numpy imported when checked)."""
+
+    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+        super().check(value, path, style, what)
+        import numpy as np
+
+        from ..core.rotations import is_rotation
+
+        if not is_rotation(np.array(value, dtype=float), tol=1e-6):
+            raise style.fail(f"{path}: not a rotation (rows must be orthonormal with "
+                             f"determinant +1): {style.show(value, 120)}")
+
+
+class Notes(Node):
+    def describe(self) -> str:
+        return "text or a list of texts"
+
+    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+        if isinstance(value, str):
+            return
+        if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
+            raise style.expected_error(path, what or self.describe(), value)
+
+
+class Images(ListOf):
+    """``images[]``: a whole-column check first (a 100,000-image file in some
+    10 ms), the per-record walk only to name the first bad record."""
+
+    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+        if not isinstance(value, list):
+            if hasattr(value, "json_blocks"):  # calibration_file.ImageRecords: ours
+                return
+            raise style.expected_error(path, what or self.expected(style), value)
+        if not self._fast_ok(value):
+            super().check(value, path, style, what)
+
+    def _fast_ok(self, images: list) -> bool:
+        item = self.item
+        assert isinstance(item, Section)
+        if not set(map(type, images)) <= {dict}:
+            return False
+        keys, required = item.names, item.required
+        if not all(map(keys.issuperset, images)):
+            return False
+        if not all(k in im for im in images for k in required):
+            return False
+        none = type(None)
+        ids = [im["id"] for im in images]
+        if not set(map(type, ids)) <= {str}:
+            return False
+        if not set(type(im.get("strip")) for im in images) <= {str, none}:
+            return False
+        if not set(type(im.get("used", False)) for im in images) | set(
+                type(im.get("outlier", False)) for im in images) <= {bool}:
+            return False
+        times = [im.get("time") for im in images]
+        if not set(map(type, times)) <= {float, none}:
+            return False
+        floats = [t for t in times if t is not None]
+        for key in ("angles_deg", "pc_residual_m"):
+            col = [im[key] for im in images]
+            if not set(map(type, col)) <= {list} or not set(map(len, col)) <= {3}:
+                return False
+            flat = list(itertools.chain.from_iterable(col))
+            if not set(map(type, flat)) <= {float, none}:
+                return False
+            floats += [v for v in flat if v is not None]
+        return all(map(math.isfinite, floats))
+
 
 # -------------------------------------------------------------------- schema
 
 
-def _determinable_has_value(value: dict, path: str) -> None:
+def _determinable_has_value(value: dict, path: str, style: Style) -> None:
     det, val = value["determinable"], value["value"]
     if isinstance(det, list):
         for j, (d, v) in enumerate(zip(det, val)):
             if d and v is None:
-                raise Invalid(f"{path}.value[{j}]: null, but determinable[{j}] is true")
+                raise style.fail(f"{path}.value[{j}]: null, but determinable[{j}] is true")
     elif det and val is None:
-        raise Invalid(f"{path}.value: null, but determinable is true")
+        raise style.fail(f"{path}.value: null, but determinable is true")
 
 
-def _dof_has_p(value: dict, path: str) -> None:
+def _dof_has_p(value: dict, path: str, style: Style) -> None:
     if value.get("dof") and value.get("p_value") is None:
-        raise Invalid(f"{path}.p_value: null, but dof is {value['dof']}")
+        raise style.fail(f"{path}.p_value: null, but dof is {value['dof']}")
 
 
-def _num(unit: str = "", nullable: bool = True, **kw) -> tuple[Node, bool]:
-    return Number(unit, nullable=nullable, **kw), False
+def _maybe(node: Node, nullable: bool) -> Node:
+    return Nullable(node) if nullable else node
+
+
+def _num(unit: str = "", nullable: bool = True, **kw) -> Key:
+    return Key(_maybe(Number(unit=unit, **kw), nullable))
 
 
 def _triple(unit: str, minimum: float | None = None, nullable_items: bool = True,
-            required: bool = False, nullable: bool = False) -> tuple[Node, bool]:
-    return Vector(3, Number(unit, minimum=minimum, nullable=nullable_items),
-                  nullable=nullable), required
+            required: bool = False, nullable: bool = False) -> Key:
+    item = _maybe(Number(unit=unit, minimum=minimum), nullable_items)
+    return Key(_maybe(ListOf(item, (3,)), nullable), required=required)
+
+
+def _req(node: Node) -> Key:
+    return Key(node, required=True)
 
 
 _ANGLE = {"minimum": -360.0, "maximum": 360.0}
-_TEXT_N = (Text(nullable=True), False)
-_IDS = (ListOf(Text()), False)
+_TEXT = Text(nonempty=False, nul=True)  # any text (no blank or NUL check)
+_TEXT_N = Key(Nullable(_TEXT))
+_IDS = Key(ListOf(_TEXT))
+_COUNT = Integer(minimum=0)
+_COUNT_N = Key(Nullable(_COUNT))
 
 BORESIGHT = Section({
-    "ex_deg": (Number("deg", **_ANGLE), True),
-    "ey_deg": (Number("deg", **_ANGLE), True),
-    "ez_deg": (Number("deg", **_ANGLE), True),
+    "ex_deg": _req(Number(unit="deg", **_ANGLE)),
+    "ey_deg": _req(Number(unit="deg", **_ANGLE)),
+    "ez_deg": _req(Number(unit="deg", **_ANGLE)),
     "sigma_deg": _triple("deg", 0.0),
-    "n_images": (Integer(nullable=True), False),
+    "n_images": _COUNT_N,
 })
 LEVER_ARM = Section({
     "gnss_antenna_m": _triple("m", nullable_items=False),
     "camera_m": _triple("m", nullable_items=False),
 })
 STRIP = Section({
-    "id": (Text(), True), "enabled": (Boolean(), False),
-    "n_images": (Integer(), True), "n_used": (Integer(), True),
+    "id": _req(_TEXT), "enabled": Key(Boolean()),
+    "n_images": _req(_COUNT), "n_used": _req(_COUNT),
     "ex_deg": _num("deg", **_ANGLE), "ey_deg": _num("deg", **_ANGLE),
     "ez_deg": _num("deg", **_ANGLE), "sigma_deg": _triple("deg", 0.0),
     "pc_mean_m": _triple("m"), "pc_std_m": _triple("m", 0.0),
     "heading_deg": _num("deg"), "block": _TEXT_N,
 })
 BLOCK = Section({
-    "id": (Text(), True), "n_images": (Integer(), True), "n_used": (Integer(), True),
+    "id": _req(_TEXT), "n_images": _req(_COUNT), "n_used": _req(_COUNT),
     "ex_deg": _num("deg", **_ANGLE), "ey_deg": _num("deg", **_ANGLE),
     "ez_deg": _num("deg", **_ANGLE), "sigma_deg": _triple("deg", 0.0),
     "terrain_height_m": _num("m"), "mean_height_above_ground_m": _num("m"),
 })
 IMAGE = Section({
-    "id": (Text(), True), "strip": _TEXT_N, "time": _num("s"),
-    "used": (Boolean(), False), "outlier": (Boolean(), False),
+    "id": _req(_TEXT), "strip": _TEXT_N, "time": _num("s"),
+    "used": Key(Boolean()), "outlier": Key(Boolean()),
     "angles_deg": _triple("deg", required=True), "pc_residual_m": _triple("m", required=True),
 })
-PARAMETER3 = Section({
+PARAMETER3 = Nullable(Section({
     "value": _triple("m", required=True), "sigma": _triple("m", 0.0, required=True),
-    "determinable": (Vector(3, Boolean()), True),
-    "reason": (Vector(3, Text(nullable=True)), False),
-}, nullable=True, post=_determinable_has_value)
-PARAMETER1 = Section({
-    "value": (Number("mm", nullable=True), True),
-    "sigma": (Number("mm", minimum=0.0, nullable=True), True),
-    "determinable": (Boolean(), True), "reason": _TEXT_N,
-}, nullable=True, post=_determinable_has_value)
+    "determinable": _req(ListOf(Boolean(), (3,))),
+    "reason": Key(ListOf(Nullable(_TEXT), (3,))),
+}, extra=_determinable_has_value))
+PARAMETER1 = Nullable(Section({
+    "value": _req(Nullable(Number(unit="mm"))),
+    "sigma": _req(Nullable(Number(unit="mm", minimum=0.0))),
+    "determinable": _req(Boolean()), "reason": _TEXT_N,
+}, extra=_determinable_has_value))
 SHIFT = Section({
-    "id": (Text(), True), "value_m": _triple("m", required=True),
+    "id": _req(_TEXT), "value_m": _triple("m", required=True),
     "sigma_m": _triple("m", 0.0, required=True),
     "drift_m_per_h": _triple("m/h", nullable=True),
     "drift_sigma_m_per_h": _triple("m/h", 0.0, nullable=True),
 })
 DRIFT = Section({
-    "block": (Text(), True), "value_deg_per_h": _triple("deg/h", required=True),
+    "block": _req(_TEXT), "value_deg_per_h": _triple("deg/h", required=True),
     "sigma_deg_per_h": _triple("deg/h", 0.0, required=True),
-    "significant": (Vector(3, Boolean()), True),
-    "level": (Number(minimum=0.0, maximum=1.0, exclusive=True), False),
+    "significant": _req(ListOf(Boolean(), (3,))),
+    "level": Key(Number(minimum=0.0, maximum=1.0, exclusive_minimum=True)),
     "duration_h": _num("h", minimum=0.0),
 })
-CONSISTENCY = Section({
-    "chi2": _num(minimum=0.0), "dof": (Integer(), False),
+CONSISTENCY = Nullable(Section({
+    "chi2": _num(minimum=0.0), "dof": Key(_COUNT),
     "p_value": _num(minimum=0.0, maximum=1.0), "worst_strips": _IDS,
     "deviating_strips": _IDS,
-}, nullable=True, post=_dof_has_p)
-SYSTEM = Section({
-    "shift_model": (Text(choices=SHIFT_MODELS), False),
-    "lever_arm_correction_m": (PARAMETER3, False),
-    "shifts": (ListOf(SHIFT), False),
-    "dc_mm": (PARAMETER1, False),
-    "sigma0": _num(minimum=0.0), "n_images": (Integer(nullable=True), False),
-    "boresight_drift": (ListOf(DRIFT), False),
-    "strip_consistency": (CONSISTENCY, False),
+}, extra=_dof_has_p))
+SYSTEM = Nullable(Section({
+    "shift_model": Key(Choice(SHIFT_MODELS)),
+    "lever_arm_correction_m": Key(PARAMETER3),
+    "shifts": Key(ListOf(SHIFT)),
+    "dc_mm": Key(PARAMETER1),
+    "sigma0": _num(minimum=0.0), "n_images": _COUNT_N,
+    "boresight_drift": Key(ListOf(DRIFT)),
+    "strip_consistency": Key(CONSISTENCY),
     "notes": _IDS,
-}, nullable=True)
+}))
 CALIBRATION = Section({
-    "dgcalib_calibration": (Integer(minimum=1), True),
+    "dgcalib_calibration": _req(Integer(minimum=1)),
     "project": _TEXT_N, "software": _TEXT_N, "created": _TEXT_N, "method": _TEXT_N,
-    "notes": (Notes(), False),
-    "frame": (Text(nullable=True, choices=("grid", "ltp")), False),
-    "crs": (Crs(nullable=True), False), "ltp_origin": (LtpOrigin(), False),
-    "definition": (Text(), False),
-    "mounting": (Rotation(), False),
-    "lever_arm": (LEVER_ARM, False),
-    "camera": (Section({"focal_length_mm": _num("mm", minimum=0.0, exclusive=True)}), False),
-    "boresight": (BORESIGHT, True),
-    "outliers": (Section({
-        "k": _num(minimum=0.0, exclusive=True), "threshold": _num(minimum=0.0),
+    "notes": Key(Notes()),
+    "frame": Key(Nullable(Choice(("grid", "ltp")))),
+    "crs": Key(Nullable(Crs(nonempty=False, nul=True))),
+    "ltp_origin": Key(Nullable(LtpOrigin((Number(unit="deg", minimum=-90.0, maximum=90.0),
+                                          Number(unit="deg", **_ANGLE), Number(unit="m"))))),
+    "definition": Key(_TEXT),
+    "mounting": Key(Rotation("a 3x3 rotation matrix (3 rows of 3 numbers)")),
+    "lever_arm": Key(LEVER_ARM),
+    "camera": Key(Section({"focal_length_mm": _num("mm", minimum=0.0,
+                                                   exclusive_minimum=True)})),
+    "boresight": _req(BORESIGHT),
+    "outliers": Key(Section({
+        "k": _num(minimum=0.0, exclusive_minimum=True), "threshold": _num(minimum=0.0),
         "rule": _TEXT_N, "scale_deg": _triple("deg", 0.0), "scale_m": _triple("m", 0.0),
-        "n_flagged": (Integer(nullable=True), False)}), False),
-    "strips": (ListOf(STRIP), False),
-    "blocks": (ListOf(BLOCK), False),
-    "images": (Images(IMAGE), False),
-    "unmatched": (Section({"at_only": _IDS, "navigation_only": _IDS}), False),
+        "n_flagged": _COUNT_N})),
+    "strips": Key(ListOf(STRIP)),
+    "blocks": Key(ListOf(BLOCK)),
+    "images": Key(Images(IMAGE)),
+    "unmatched": Key(Section({"at_only": _IDS, "navigation_only": _IDS})),
     "warnings": _IDS,
-    "diagnostics": (ListOf(Section({
-        "code": (Text(), True), "message": (Text(), True), "check": _TEXT_N,
-        "severity": (Text(choices=("warning", "error")), False)})), False),
-    "system": (SYSTEM, False),
+    "diagnostics": Key(ListOf(Section({
+        "code": _req(_TEXT), "message": _req(_TEXT), "check": _TEXT_N,
+        "severity": Key(Choice(("warning", "error")))}))),
+    "system": Key(SYSTEM),
 })
 
 
@@ -251,9 +362,10 @@ def _version(data: dict) -> None:
                       + (f" ({near[0]}: did you mean dgcalib_calibration?)" if near else ""))
     version = data["dgcalib_calibration"]
     if isinstance(version, bool) or not isinstance(version, int) or version < 1:
-        raise expected_error("dgcalib_calibration", "the format version, an integer >= 1", version)
+        raise STYLE.expected_error("dgcalib_calibration", "the format version, an integer >= 1",
+                                   version)
     if version > FORMAT_VERSION:
-        raise Invalid(f"calibration format version {shown(version)} is newer than this "
+        raise Invalid(f"calibration format version {STYLE.show(version)} is newer than this "
                       f"software reads (up to {FORMAT_VERSION}); update dgcalib")
 
 
@@ -269,12 +381,12 @@ def validate_calibration(data: Any, path: str | os.PathLike | None = None) -> di
     try:
         if not isinstance(data, dict):
             raise Invalid("not a dgcalib calibration file (expected a JSON object, got "
-                          f"{kind_of(data)})")
+                          f"{kind_of(data, tuples=True)})")
         _version(data)
-        CALIBRATION.check(data, "")
+        CALIBRATION.check(data, "", STYLE)
         definition = data.get("definition")
         if definition is not None and definition != DEFINITION:
-            raise Invalid(f"definition: {shown(definition)} is not the convention this "
+            raise Invalid(f"definition: {STYLE.show(definition)} is not the convention this "
                           f"software applies, {DEFINITION!r}: convert the angles (and "
                           "write that definition)")
     except Invalid as exc:

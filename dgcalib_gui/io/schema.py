@@ -1,12 +1,13 @@
 """The project file's schema: every key, its type, range, default and meaning.
 
-One declarative table (:data:`PROJECT`) that the project validation walks
-(:func:`check`), that gives the defaults (:func:`defaults`) and that writes the
-key reference of ``docs/project-file.md`` (:func:`reference_markdown`). Every
-key is known: an unknown key is an error naming its key path and the nearest
-known key (``lever_arm.camera: unknown key; did you mean camera_m?``); every
-value has its type and range checked, sections included, with the key path in
-the message. Free text goes into ``notes``.
+One declarative table (:func:`build`, :func:`project_schema`) that the project
+validation walks (:func:`check`), that gives the defaults (:func:`defaults`) and
+that writes the key reference of ``docs/project-file.md``
+(:func:`reference_markdown`). Every key is known: an unknown key is an error naming
+its key path and the nearest known key (``lever_arm.camera: unknown key; did you
+mean camera_m?``); every value has its type and range checked, sections included,
+with the key path in the message. Free text goes into ``notes``. The value types
+are :mod:`.schema_nodes`' (in their default :class:`~.schema_nodes.Style`).
 
 Checks that join several keys (a grid frame needs a projected CRS, a
 trajectory needs its events file, ...) are in :mod:`dgcalib_gui.io.project`.
@@ -14,323 +15,30 @@ trajectory needs its events file, ...) are in :mod:`dgcalib_gui.io.project`.
 
 from __future__ import annotations
 
-import difflib
 import json
-import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
-#: Longest path the project accepts (Linux PATH_MAX) and longest path component.
-MAX_PATH_CHARS = 4096
-MAX_NAME_CHARS = 255
-
-Fail = Callable[[str], Exception]
-
-
-def shown(value: Any, limit: int = 60) -> str:
-    """A value as JSON text for messages, shortened."""
-    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**30:
-        return f"an integer of {len(str(abs(value)))} digits"
-    if isinstance(value, str):
-        text = repr(value)
-        return text if len(text) <= limit else text[: limit - 4] + "...'"
-    try:
-        text = json.dumps(value, ensure_ascii=False)
-    except (TypeError, ValueError):
-        text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _kind(value: Any) -> str:
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "true or false"
-    if isinstance(value, (int, float)):
-        return "a number"
-    if isinstance(value, str):
-        return "text"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, dict):
-        return "an object"
-    return type(value).__name__
-
-
-def nearest(key: str, known: Sequence[str]) -> str | None:
-    """The known key a typo most likely meant, or None."""
-    folded = {k.casefold(): k for k in known}
-    if key.casefold() in folded:
-        return folded[key.casefold()]
-    close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
-    if close:
-        return close[0]
-    prefix = [k for k in known if k.startswith(key) or key.startswith(k)]
-    return prefix[0] if len(prefix) == 1 else None
-
-
-# ----------------------------------------------------------------------- nodes
-
-
-class Node:
-    """A value's type. ``check`` raises through ``fail(message)``."""
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        raise NotImplementedError
-
-    def describe(self) -> str:
-        raise NotImplementedError
-
-
-def _bad(path: str, expected: str, value: Any, fail: Fail):
-    got = "null" if value is None else f"{_kind(value)} {shown(value)}"
-    hint = ""
-    if expected.startswith("an image id") or expected.startswith("a strip id"):
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            hint = f" (write it in quotes, \"{value}\": ids are compared as written)"
-    return fail(f"{path}: expected {expected}, got {got}{hint}")
-
-
-def finite_number(value: Any) -> float | None:
-    """``value`` as a finite float, or None when it is not a JSON number in range."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None
-    try:
-        x = float(value)
-    except OverflowError:
-        return None
-    return x if math.isfinite(x) else None
-
-
-@dataclass
-class Number(Node):
-    minimum: float | None = None
-    maximum: float | None = None
-    exclusive_minimum: bool = False
-    unit: str = ""
-
-    def describe(self) -> str:
-        parts = ["number"]
-        if self.minimum is not None:
-            if self.minimum == 0 and self.exclusive_minimum and self.maximum is None:
-                parts = ["positive number"]
-            else:
-                parts.append(f"{'>' if self.exclusive_minimum else '>='} {self.minimum:g}")
-        if self.maximum is not None:
-            parts.append(f"<= {self.maximum:g}")
-        text = " ".join(parts)
-        return f"{text} ({self.unit})" if self.unit else text
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise _bad(path, f"a {self.describe()}", value, fail)
-        x = finite_number(value)
-        if x is None:
-            raise fail(f"{path}: {shown(value)} is beyond the range of a number")
-        lo, hi = self.minimum, self.maximum
-        if lo is not None and (x <= lo if self.exclusive_minimum else x < lo) or (
-                hi is not None and x > hi):
-            raise fail(f"{path}: expected a {self.describe()}, got {shown(value)}")
-
-
-@dataclass
-class Integer(Node):
-    minimum: int | None = None
-
-    def describe(self) -> str:
-        return "integer" + (f" >= {self.minimum}" if self.minimum is not None else "")
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise _bad(path, f"an {self.describe()}", value, fail)
-        if self.minimum is not None and value < self.minimum:
-            raise fail(f"{path}: expected an {self.describe()}, got {shown(value)}")
-
-
-@dataclass
-class Boolean(Node):
-    def describe(self) -> str:
-        return "true or false"
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if not isinstance(value, bool):
-            raise _bad(path, "true or false", value, fail)
-
-
-@dataclass
-class Text(Node):
-    what: str = "text"
-    nonempty: bool = True
-    is_path: bool = False
-
-    def describe(self) -> str:
-        return self.what
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if not isinstance(value, str):
-            raise _bad(path, self.what, value, fail)
-        if self.nonempty and not value.strip():
-            raise fail(f"{path}: expected {self.what}, got an empty text")
-        if "\0" in value:
-            raise fail(f"{path}: contains a NUL character")
-        if self.is_path:
-            if len(value) > MAX_PATH_CHARS:
-                raise fail(f"{path}: a path of {len(value)} characters is too long "
-                           f"(at most {MAX_PATH_CHARS})")
-            long = [p for p in value.replace("\\", "/").split("/") if len(p) > MAX_NAME_CHARS]
-            if long:
-                raise fail(f"{path}: a file or folder name of {len(long[0])} characters is "
-                           f"too long (at most {MAX_NAME_CHARS}): {shown(long[0], 40)}")
-
-
-@dataclass
-class Choice(Node):
-    values: tuple[str, ...]
-
-    def describe(self) -> str:
-        return " \\| ".join(f"`{v}`" for v in self.values)
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if value in self.values and isinstance(value, str):
-            return
-        message = f"{path}: {shown(value)} is not one of {', '.join(self.values)}"
-        guess = nearest(value, self.values) if isinstance(value, str) else None
-        raise fail(message + (f"; did you mean {guess}?" if guess else ""))
-
-
-@dataclass
-class Nullable(Node):
-    node: Node
-
-    def describe(self) -> str:
-        return f"{self.node.describe()} or null"
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if value is not None:
-            self.node.check(value, path, fail)
-
-
-@dataclass
-class AnyOf(Node):
-    nodes: tuple[Node, ...]
-    what: str
-
-    def describe(self) -> str:
-        return self.what
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        for node in self.nodes:
-            try:
-                node.check(value, path, fail)
-                return
-            except Exception:  # noqa: PERF203 - try the next alternative
-                continue
-        raise _bad(path, self.what, value, fail)
-
-
-@dataclass
-class ListOf(Node):
-    item: Node
-    lengths: tuple[int, ...] | None = None  # allowed lengths, None: any
-    what: str = ""
-
-    def describe(self) -> str:
-        if self.what:
-            return self.what
-        n = "" if self.lengths is None else " or ".join(map(str, self.lengths)) + " "
-        return f"list of {n}{self.item.describe()}"
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if not isinstance(value, list):
-            raise _bad(path, f"a {self.describe()}", value, fail)
-        if self.lengths is not None and len(value) not in self.lengths:
-            raise fail(f"{path}: expected a {self.describe()}, got {len(value)} value(s) "
-                       f"{shown(value)}")
-        for i, v in enumerate(value):
-            self.item.check(v, f"{path}[{i}]", fail)
-
-
-@dataclass
-class MapOf(Node):
-    """An object whose keys are from a set (``columns``: role to column)."""
-
-    keys: Callable[[], tuple[str, ...]]
-    value: Node
-    what: str
-
-    def describe(self) -> str:
-        return self.what
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if not isinstance(value, dict):
-            raise _bad(path, f"an object ({self.what})", value, fail)
-        known = self.keys()
-        for key, v in value.items():
-            if key not in known:
-                guess = nearest(key, known)
-                hint = f"did you mean {guess}?" if guess else f"known: {', '.join(known)}"
-                raise fail(f"{path}.{key}: unknown role; {hint}")
-            self.value.check(v, f"{path}.{key}", fail)
-
-
-_MISSING = object()
-
-
-@dataclass
-class Key:
-    """One key of an object: its type, default (or required) and meaning."""
-
-    node: Node
-    doc: str
-    default: Any = _MISSING
-    required: bool = False
-
-    @property
-    def has_default(self) -> bool:
-        return self.default is not _MISSING
-
-
-@dataclass
-class Section(Node):
-    """A JSON object with known keys."""
-
-    keys: dict[str, Key]
-    what: str = "object"
-    extra: Callable[[dict, str, Fail], None] | None = field(default=None, repr=False)
-
-    def describe(self) -> str:
-        return self.what
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        where = f"{path}: " if path else ""
-        if not isinstance(value, dict):
-            names = ", ".join(self.keys)
-            got = "null" if value is None else f"{_kind(value)} {shown(value)}"
-            raise fail(f"{where}expected an object {{{names}}}, got {got}")
-        for key in value:
-            if key not in self.keys:
-                raise fail(unknown_key_message(self, key, path))
-        for key, spec in self.keys.items():
-            sub = f"{path}.{key}" if path else key
-            if key not in value:
-                if spec.required:
-                    raise fail(f"{sub}: missing ({spec.doc})")
-                continue
-            spec.node.check(value[key], sub, fail)
-        if self.extra is not None:
-            self.extra(value, path, fail)
-
-
-def unknown_key_message(section: Section, key: str, path: str) -> str:
-    sub = f"{path}.{key}" if path else key
-    guess = nearest(key, list(section.keys))
-    if guess is not None:
-        return f"{sub}: unknown key; did you mean {guess}?"
-    elsewhere = sorted(p for p in _leaf_paths(project_schema()) if p.rsplit(".", 1)[-1] == key)
-    if elsewhere:
-        return f"{sub}: unknown key here; did you mean {elsewhere[0]}?"
-    return f"{sub}: unknown key; known keys here: {', '.join(section.keys)}"
+from .schema_nodes import (
+    AnyOf,
+    Boolean,
+    Choice,
+    Fail,
+    Integer,
+    Key,
+    ListOf,
+    LtpOrigin,
+    MapOf,
+    Matrix3,
+    Nullable,
+    Number,
+    Section,
+    Style,
+    Text,
+)
+from .schema_nodes import nearest as nearest  # re-exported: io/project.py uses them
+from .schema_nodes import shown as shown
 
 
 def _leaf_paths(section: Section, prefix: str = "") -> list[str]:
@@ -344,9 +52,14 @@ def _leaf_paths(section: Section, prefix: str = "") -> list[str]:
     return out
 
 
+def _elsewhere(key: str) -> list[str]:
+    """The key paths of the project schema that end in ``key``."""
+    return sorted(p for p in _leaf_paths(project_schema()) if p.rsplit(".", 1)[-1] == key)
+
+
 # ---------------------------------------------------------------- the project
 
-def _column_spec() -> Node:
+def _column_spec() -> AnyOf:
     return AnyOf((Text(what="header name"), Integer(minimum=0)),
                  "a header name or a 0-based column number")
 
@@ -354,42 +67,6 @@ def _column_spec() -> Node:
 IMAGE_ID = Text(what="an image id (text)")
 STRIP_ID = Text(what="a strip id (text)")
 HEIGHT_UNITS = ("m", "ft", "us-ft")
-
-
-def _ltp_origin(value: Any, path: str, fail: Fail) -> None:
-    if not isinstance(value, list) or len(value) not in (2, 3):
-        raise _bad(path, "[latitude_deg, longitude_deg, height_m]", value, fail)
-    names = ("latitude_deg", "longitude_deg", "height_m")
-    limits = ((-90.0, 90.0), (-180.0, 360.0), (-11000.0, 100000.0))
-    for i, v in enumerate(value):
-        Number().check(v, f"{path}[{i}]", fail)
-        lo, hi = limits[i]
-        if not lo <= v <= hi:
-            raise fail(f"{path}[{i}]: {names[i]} {shown(v)} is not on the ellipsoid "
-                       f"(expected {lo:g} .. {hi:g})")
-
-
-@dataclass
-class LtpOrigin(Node):
-    def describe(self) -> str:
-        return "[latitude_deg, longitude_deg, height_m] (height optional, 0)"
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        _ltp_origin(value, path, fail)
-
-
-@dataclass
-class Matrix3(Node):
-    def describe(self) -> str:
-        return "3x3 rotation matrix (rows)"
-
-    def check(self, value: Any, path: str, fail: Fail) -> None:
-        if not (isinstance(value, list) and len(value) == 3
-                and all(isinstance(r, list) and len(r) == 3 for r in value)):
-            raise _bad(path, "a 3x3 matrix (three rows of three numbers)", value, fail)
-        for i, row in enumerate(value):
-            for j, v in enumerate(row):
-                Number().check(v, f"{path}[{i}][{j}]", fail)
 
 
 def vector3(unit: str) -> ListOf:
@@ -578,8 +255,8 @@ def reference_rows(section: Section, prefix: str = "") -> list[tuple[str, str, s
             rows += reference_rows(node, path + ".")
             continue
         if isinstance(node, ListOf) and isinstance(node.item, Section):
-            rows.append((path, node.describe(), "" if spec.default is _MISSING
-                         else json.dumps(spec.default), spec.doc))
+            rows.append((path, node.describe(), json.dumps(spec.default)
+                         if spec.has_default else "", spec.doc))
             rows += reference_rows(node.item, path + "[].")
             continue
         default = ("required" if spec.required else
@@ -590,7 +267,7 @@ def reference_rows(section: Section, prefix: str = "") -> list[tuple[str, str, s
 
 def check(section: Section, value: Any, fail: Fail) -> None:
     """Validate a project dictionary; raise ``fail(message)`` at the first problem."""
-    section.check(value, "", fail)
+    section.check(value, "", Style(fail=fail, elsewhere=_elsewhere))
 
 
 _SCHEMA: list[Section] = []
