@@ -278,3 +278,31 @@ def test_a_huge_sparse_input_is_refused_without_reading_it(proj, capsys):
     grown_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
     assert code == EXIT_INPUT and "2.0 GiB is more than a file can be here" in err
     assert grown_kib < 0.1 * 2 * 1024**2  # under 10 % of the file size
+
+
+def test_a_nul_byte_is_not_text(tmp_path):
+    from dgcalib_gui.io.at_readers import read_at
+
+    f = tmp_path / "at.txt"
+    f.write_bytes(b"01001 1 2 3 4 5 6\n01002 1 2\x003 4 5 6\n")
+    with pytest.raises(InputError) as err:
+        read_at(f)
+    assert err.value.line == 2 and "a NUL byte (byte 10 of the line): this is not a text" \
+        in str(err.value)
+    f.write_bytes(b"\0" * (1 << 20))  # a file of zeros, as /dev/zero copied out
+    with pytest.raises(InputError, match="NUL byte"):
+        read_at(f)
+
+
+def test_a_text_input_has_a_line_limit(tmp_path, monkeypatch):
+    from dgcalib_gui.io import text_table
+    from dgcalib_gui.io.at_readers import read_at
+
+    monkeypatch.setattr(text_table, "MAX_LINES", 50)
+    monkeypatch.setattr(text_table, "_MAX_CONTROL", 400)
+    f = tmp_path / "at.txt"
+    f.write_text("01001 1 2 3 4 5 6\n" + "\n" * 2000)  # blank lines: no index per byte kept
+    with pytest.raises(InputError, match="2,001 lines: more than a text input may hold"):
+        read_at(f)
+    f.write_text("".join(f"{i:05d} 1 2 3 4 5 6\n" for i in range(40)))
+    assert len(read_at(f).image_id) == 40

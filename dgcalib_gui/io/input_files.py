@@ -15,7 +15,8 @@ from pathlib import Path
 from ..errors import InputError
 
 #: Largest text input (AT, navigation, events, trajectory text): 1 GiB, about
-#: fifteen million images; the readers need a few times the file size in memory.
+#: fifteen million images; the readers need a few times the file size in memory
+#: (and a text input holds at most ``text_table.MAX_LINES`` lines).
 MAX_TEXT_BYTES = 1 << 30
 #: Largest project or calibration file (JSON): 256 MiB.
 MAX_JSON_BYTES = 256 << 20

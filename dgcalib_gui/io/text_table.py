@@ -362,6 +362,10 @@ BULK = True
 _PAD = 16  # blank bytes before and after a file's bytes in _Bulk.u
 _CAST_WIDTH = 64  # longest number (with an exponent, or long) converted in bulk
 _SCAN = 1 << 18  # bytes checked per step when a file is first scanned
+#: Most lines a text input may hold (ten times the largest benchmark block): the
+#: readers keep a few numbers per line, so this and the file size bound their memory.
+MAX_LINES = 10_000_000
+_MAX_CONTROL = 8 * MAX_LINES  # line ends, tabs and CRs kept while scanning
 _MAX_STEPS = 256  # leading or trailing blanks stepped over per line or field
 _CHUNK = 1 << 14  # rows split and converted per step (the temporaries stay in the cache)
 _BLANK = 32  # bytes <= this in a bulk buffer: space, tab, CR, LF
@@ -566,11 +570,16 @@ def _read_bulk(
         return None
     body = u[_PAD + offset : _PAD + size]
     control_parts = []
+    n_control = 0
     for i in range(0, n, _SCAN):  # in blocks: the temporaries stay in the cache
         block = body[i : i + _SCAN]
         if block.max() > 126 or ((block == 34) | (block == 39)).any():
             return None  # not ASCII, a control byte 127, or a quote
         found = np.flatnonzero(block < 32)
+        kinds = block[found]
+        n_control += found.size
+        if ((kinds != 10) & (kinds != 9) & (kinds != 13)).any() or n_control > _MAX_CONTROL:
+            return None  # other control bytes (NUL: refused there), or too many lines
         found += i
         control_parts.append(found)
     control = np.concatenate(control_parts)
@@ -895,6 +904,15 @@ def read_table(
             return table
         data = buf[_PAD : _PAD + size].tobytes()
         del buf
+    nul = data.find(b"\0")
+    if nul >= 0:
+        line_start = data.rfind(b"\n", 0, nul) + 1
+        raise InputError(path, f"a NUL byte (byte {nul - line_start + 1} of the line): this is "
+                         "not a text file", line=data.count(b"\n", 0, nul) + 1)
+    n_lines = data.count(b"\n")
+    if n_lines > MAX_LINES:
+        raise InputError(path, f"{n_lines:,} lines: more than a text input may hold "
+                         f"({MAX_LINES:,}); is it the right file?")
     text = _decode(path, data)
     del data
     if "\r" in text:  # universal newlines: a lone \r ends a line too (also in a \n file)
