@@ -9,6 +9,7 @@ really be taken on the plain files it is meant for.
 from __future__ import annotations
 
 import math
+import os
 import re
 import tempfile
 from collections.abc import Callable
@@ -30,11 +31,14 @@ from dgcalib_gui.io.navigation_readers import read_navigation
 from dgcalib_gui.io.text_columns import check_unique_ids, id_keys
 from dgcalib_gui.io.trajectory import read_events, read_trajectory_text
 
+#: ``DGCALIB_FAST_EXAMPLES=3000`` hunts longer, with fresh random inputs on each run; the
+#: suite's fixed examples keep it within its time (``bench/README.md``).
+_HUNT = int(os.environ.get("DGCALIB_FAST_EXAMPLES", "0"))
 SETTINGS = settings(
-    max_examples=300,
+    max_examples=_HUNT or 100,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
-    derandomize=True,
+    derandomize=not _HUNT,
     database=None,
 )
 _WORK = Path(tempfile.mkdtemp(prefix="dgcalib-bulk-"))
@@ -506,7 +510,7 @@ def test_random_files_same_on_both_paths(data: bytes) -> None:
     assert_same_everywhere(write("random.txt", data))
 
 
-@settings(SETTINGS, max_examples=100)
+@settings(SETTINGS, max_examples=_HUNT or 35)
 @given(text_file(), st.integers(1, 3))
 def test_random_files_same_in_small_blocks(data: bytes, rows: int) -> None:
     default = tt._CHUNK

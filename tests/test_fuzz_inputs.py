@@ -40,7 +40,7 @@ from dgcalib_gui.io.trajectory import (
 _HUNT = int(os.environ.get("DGCALIB_FUZZ_EXAMPLES", "0"))
 FUZZ = settings(
     max_examples=_HUNT or 150,
-    deadline=1500,  # ms per input; the inputs stay under a few kB
+    deadline=None,  # no timing in the suite (a loaded machine is not a failure)
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
     derandomize=not _HUNT,
     database=None,
