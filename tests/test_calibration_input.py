@@ -112,13 +112,13 @@ def test_every_key_with_a_wrong_type_or_a_typo_is_named(full, tmp_path):
 
 
 @pytest.mark.parametrize("version, expected", [
-    ("1", 'dgcalib_calibration: expected the format version, an integer >= 1, got text "1"'),
+    ("1", "dgcalib_calibration: expected the format version, an integer >= 1, got text '1'"),
     (0, "dgcalib_calibration: expected the format version, an integer >= 1, got a number 0"),
     (-3, "an integer >= 1, got a number -3"),
     (True, "dgcalib_calibration: expected the format version, an integer >= 1, got true or "
            "false true"),
     (1.0, "got a number 1.0"),
-    (None, "got null null"),
+    (None, "dgcalib_calibration: expected the format version, an integer >= 1, got null"),
     (FORMAT_VERSION + 1, f"calibration format version {FORMAT_VERSION + 1} is newer than "
                          f"this software reads (up to {FORMAT_VERSION}); update dgcalib"),
 ])
@@ -160,34 +160,41 @@ def test_the_minimal_certificate_and_its_required_keys(tmp_path):
 
 @pytest.mark.parametrize("edit, expected", [
     (lambda c: c["boresight"].update(sigma_deg=[0.1]),
-     "boresight.sigma_deg: expected 3 numbers or nulls, got [0.1]"),
+     "boresight.sigma_deg: expected a list of 3 numbers >= 0 (deg) or nulls, got 1 value(s) "
+     "[0.1]"),
     (lambda c: c["boresight"].update(sigma_deg=[0.1, -0.1, 0.1]),
-     "boresight.sigma_deg[1]: expected a number >= 0 (deg) or null, got -0.1"),
+     "boresight.sigma_deg[1]: expected a number >= 0 (deg), got -0.1"),
     (lambda c: c["boresight"].update(ex_deg="0.1"),
-     'boresight.ex_deg: expected a number >= -360 and <= 360 (deg), got text "0.1"'),
+     "boresight.ex_deg: expected a number >= -360 <= 360 (deg), got text '0.1'"),
     (lambda c: c["boresight"].update(ey_deg=400),
-     "boresight.ey_deg: expected a number >= -360 and <= 360 (deg), got 400"),
+     "boresight.ey_deg: expected a number >= -360 <= 360 (deg), got 400"),
     (lambda c: c["boresight"].update(ez_deg=None), "boresight.ez_deg: expected a number"),
     (lambda c: c.update(lever_arm=[0, 0, 0]),
      "lever_arm: expected an object {gnss_antenna_m, camera_m}, got a list [0, 0, 0]"),
     (lambda c: c.update(lever_arm={"camera": [0, 0, 1]}),
      "lever_arm.camera: unknown key; did you mean camera_m?"),
     (lambda c: c.update(lever_arm={"camera_m": [0, None, 1]}),
-     "lever_arm.camera_m[1]: expected a number (m), got null null"),
+     "lever_arm.camera_m[1]: expected a number (m), got null"),
     (lambda c: c.update(boresigth={}), "boresigth: unknown key; did you mean boresight?"),
     (lambda c: c.update(mounting=[[1, 0, 0], [0, 1, 0], [0, 0, 1.5]]),
      "mounting: not a rotation (rows must be orthonormal with determinant +1)"),
     (lambda c: c.update(mounting=[[1, 0, 0], [0, 1, 0]]),
      "mounting: expected a 3x3 rotation matrix"),
     (lambda c: c.update(ltp_origin=[91, 10, 0]),
-     "ltp_origin[0]: expected a number >= -90 and <= 90 (deg), got 91"),
-    (lambda c: c.update(crs="EPSG:99999999"), 'crs: unknown CRS "EPSG:99999999"'),
-    (lambda c: c.update(frame="utm"), 'frame: "utm" is not one of "grid", "ltp" or null'),
+     "ltp_origin[0]: latitude_deg 91 is not on the ellipsoid (expected -90 .. 90)"),
+    (lambda c: c.update(ltp_origin=[59, 10, 1e6]),
+     "ltp_origin[2]: height_m 1000000.0 is not on the ellipsoid (expected -11000 .. 100000)"),
+    (lambda c: c.update(ltp_origin=[59, -200]),
+     "ltp_origin[1]: longitude_deg -200 is not on the ellipsoid (expected -180 .. 360)"),
+    (lambda c: c.update(crs="EPSG:99999999"), "crs: unknown CRS 'EPSG:99999999'"),
+    (lambda c: c.update(frame="utm"), "frame: 'utm' is not one of grid, ltp"),
+    (lambda c: c.update(frame="Grid"), "frame: 'Grid' is not one of grid, ltp; did you mean "
+                                       "grid?"),
     (lambda c: c.update(definition="R_c^b = Rz(ez) Ry(ey) Rx(ex) M"),
-     "definition: \"R_c^b = Rz(ez) Ry(ey) Rx(ex) M\" is not the convention this software "
+     "definition: 'R_c^b = Rz(ez) Ry(ey) Rx(ex) M' is not the convention this software "
      "applies, 'R_c^b = Rx(ex) Ry(ey) Rz(ez) M': convert the angles"),
     (lambda c: c.update(camera={"focal_length_mm": 0}),
-     "camera.focal_length_mm: expected a number > 0 (mm) or null, got 0"),
+     "camera.focal_length_mm: expected a positive number (mm), got 0"),
     (lambda c: c.update(system={"dc_mm": {"value": None, "sigma": None,
                                           "determinable": True}}),
      "system.dc_mm.value: null, but determinable is true"),
@@ -196,8 +203,8 @@ def test_the_minimal_certificate_and_its_required_keys(tmp_path):
         "determinable": [True, True, False]}}),
      "system.lever_arm_correction_m.value[1]: null, but determinable[1] is true"),
     (lambda c: c.update(system={"shift_model": "strips"}),
-     'system.shift_model: "strips" is not one of "none", "common", "block", "strip", '
-     '"strip-drift"'),
+     "system.shift_model: 'strips' is not one of none, common, block, strip, strip-drift; "
+     "did you mean strip?"),
     (lambda c: c.update(system={"strip_consistency": {"dof": 4, "p_value": None}}),
      "system.strip_consistency.p_value: null, but dof is 4"),
     (lambda c: c.update(strips=[{"id": "1", "n_images": 3}]),
@@ -212,17 +219,65 @@ def test_values_are_checked_with_their_key_path(tmp_path, edit, expected):
     assert error_of(tmp_path, content).startswith(expected)
 
 
+@pytest.mark.parametrize("edit, expected", [
+    # texts as the project's: not blank, no NUL
+    (lambda c: c.update(project=""), "project: expected text, got an empty text"),
+    (lambda c: c.update(warnings=["ok", "  "]), "warnings[1]: expected text, got an empty text"),
+    (lambda c: c.update(warnings=["a\0b"]), "warnings[0]: contains a NUL character"),
+    (lambda c: c.update(notes="a\0b"), "notes: contains a NUL character"),
+    (lambda c: c.update(notes=["x", "a\0b"]), "notes[1]: contains a NUL character"),
+    (lambda c: c.update(crs=""), "crs: expected a CRS such as \"EPSG:32632\", got an empty text"),
+    (lambda c: c.update(strips=[{"id": "", "n_images": 3, "n_used": 3}]),
+     "strips[0].id: expected text, got an empty text"),
+    (lambda c: c.update(diagnostics=[{"code": "x", "message": ""}]),
+     "diagnostics[0].message: expected text, got an empty text"),
+    # JSON has no tuples (a content built in memory)
+    (lambda c: c.update(ltp_origin=(59.0, 10.0, 0.0)),
+     "ltp_origin: expected [latitude_deg, longitude_deg, height_m], got tuple [59.0, 10.0, 0.0]"),
+    (lambda c: c["boresight"].update(sigma_deg=(0.1, 0.1, 0.1)),
+     "boresight.sigma_deg: expected a list of 3 numbers >= 0 (deg) or nulls, got tuple "
+     "[0.1, 0.1, 0.1]"),
+    # a key of another section is named there, as in the project file
+    (lambda c: c.update(sigma0=1.0), "sigma0: unknown key here; did you mean system.sigma0?"),
+    (lambda c: c.update(rule="x"), "rule: unknown key here; did you mean outliers.rule?"),
+])
+def test_texts_lists_and_keys_elsewhere_as_in_the_project(tmp_path, edit, expected):
+    content = copy.deepcopy(CERTIFICATE)
+    edit(content)
+    with pytest.raises(InputError) as exc:
+        validate_calibration(content, "c.json")
+    assert str(exc.value) == f"c.json: {expected}"
+
+
+def test_empty_texts_this_software_writes_for_none_are_read(full, tmp_path):
+    """Files of format version 1 hold "" for none in these keys (a strip without images
+    has no block, an image in no strip, a determinable quantity's reason)."""
+    content = copy.deepcopy(full)
+    content["strips"][0]["block"] = ""
+    content["images"][2]["strip"] = ""
+    content["diagnostics"] = [{"code": "c", "message": "m", "check": "", "severity": "warning"}]
+    assert content["system"]["dc_mm"]["reason"] == ""  # as the writer writes it
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps(content))
+    assert read_calibration(path) == content
+    for key, value, expected in (("id", "", "images[2].id: expected text, got an empty text"),
+                                 ("id", "a\0", "images[2].id: contains a NUL character"),
+                                 ("strip", "s\0", "images[2].strip: contains a NUL character")):
+        bad = copy.deepcopy(content)
+        bad["images"][2][key] = value   # the whole-column check lets none of them through
+        assert error_of(tmp_path, bad) == expected
+
+
 def test_images_are_checked_column_wise_and_named_per_record(full, tmp_path):
     for i, (key, value, expected) in enumerate([
-            ("angles_deg", [0.1, 0.2], "images[3].angles_deg: expected 3 numbers or nulls, "
-                                       "got [0.1, 0.2]"),
+            ("angles_deg", [0.1, 0.2], "images[3].angles_deg: expected a list of 3 numbers "
+                                       "(deg) or nulls, got 2 value(s) [0.1, 0.2]"),
             ("id", 5, "images[3].id: expected text, got a number 5"),
             ("used", 1, "images[3].used: expected true or false, got a number 1"),
-            ("time", "12:00", 'images[3].time: expected a number (s) or null, got text '
-                              '"12:00"'),
+            ("time", "12:00", "images[3].time: expected a number (s), got text '12:00'"),
             ("strip", None, None), ("time", None, None), ("pc_residual_m", [None] * 3, None),
-            ("pc_residual_m", ["BIG", 0, 0], "images[3].pc_residual_m[0]: a number beyond "
-                                             "the range of a float (infinite)")]):
+            ("pc_residual_m", ["BIG", 0, 0], "images[3].pc_residual_m[0]: Infinity is "
+                                             "beyond the range of a number")]):
         content = copy.deepcopy(full)
         content["images"][3][key] = value
         text = json.dumps(content).replace('"BIG"', "1e400")
@@ -240,7 +295,7 @@ def test_numbers_beyond_float_range_and_nan_literals(tmp_path):
     assert error_of(tmp_path, None, raw=huge) == \
         "boresight.ex_deg: an integer of 401 digits is beyond the range of a number"
     assert error_of(tmp_path, None, raw=text.replace("0.0927", "1e400")) == \
-        "boresight.ex_deg: a number beyond the range of a float (infinite)"
+        "boresight.ex_deg: Infinity is beyond the range of a number"
     mount = json.dumps(dict(CERTIFICATE, mounting=[[1, 0, 0], [0, -1, 0], [0, 0, -10**400]]))
     assert error_of(tmp_path, None, raw=mount) == \
         "mounting[2][2]: an integer of 401 digits is beyond the range of a number"
@@ -248,9 +303,16 @@ def test_numbers_beyond_float_range_and_nan_literals(tmp_path):
                                                     n_images=10**400)))
     assert error_of(tmp_path, None, raw=n) == \
         "boresight.n_images: an integer of 401 digits is beyond the range of a number"
-    msg = error_of(tmp_path, None, raw=text.replace("0.0927", "1" + "0" * 5000))
-    assert msg == "not valid JSON: an integer literal of 5001 digits is beyond the range of a " \
-                  "number"
+    nines = text.replace("0.0927", "9" * 400)  # just below a power of ten: 400 digits, not 401
+    assert error_of(tmp_path, None, raw=nines) == \
+        "boresight.ex_deg: an integer of 400 digits is beyond the range of a number"
+    path = tmp_path / "long.json"
+    path.write_text(text.replace("0.0927", "1" + "0" * 5000))
+    line = 1 + text[:text.index("0.0927")].count("\n")
+    with pytest.raises(InputError) as exc:
+        read_calibration(path)
+    assert str(exc.value) == f"{path}:{line}: not valid JSON: an integer literal of 5001 " \
+                             "digits is beyond the range of a number"
     path = tmp_path / "nan.json"
     path.write_text(text.replace("-0.0087", "NaN"))
     with pytest.raises(InputError) as exc:
@@ -263,7 +325,8 @@ def test_numbers_beyond_float_range_and_nan_literals(tmp_path):
         read_calibration(path)
     dup = text.replace('"ey_deg"', '"ex_deg"')
     assert error_of(tmp_path, None, raw=dup) == \
-        'not valid JSON: key "ex_deg" is given twice in one object'
+        "not valid JSON: key 'ex_deg' is given twice in one object (JSON would keep only the " \
+        "last)"
     path.write_text("{\n 1: 2}")
     with pytest.raises(InputError, match=r"nan.json:2:2: not valid JSON: Expecting property"):
         read_calibration(path)
@@ -272,7 +335,8 @@ def test_numbers_beyond_float_range_and_nan_literals(tmp_path):
 def test_in_memory_contents_are_checked_too(full):
     bad = copy.deepcopy(full)
     bad["boresight"]["sigma_deg"] = [0.1]
-    with pytest.raises(InputError, match=r"^A: boresight.sigma_deg: expected 3 numbers"):
+    with pytest.raises(InputError, match=r"^A: boresight.sigma_deg: expected a list of 3 "
+                                         r"numbers >= 0 \(deg\) or nulls, got 1 value"):
         compare(bad, full)
     nan = copy.deepcopy(full)
     nan["boresight"]["ex_deg"] = float("nan")
@@ -290,7 +354,8 @@ def test_cli_commands_that_read_calibration_files_exit_2(full, tmp_path, capsys)
     bad_path, good_path = tmp_path / "bad.json", tmp_path / "good.json"
     bad_path.write_text(json.dumps(bad))
     good_path.write_text(json.dumps(full))
-    line = f"error: {bad_path}: boresight.sigma_deg: expected 3 numbers or nulls, got [0.1]"
+    line = f"error: {bad_path}: boresight.sigma_deg: expected a list of 3 numbers >= 0 (deg) " \
+           "or nulls, got 1 value(s) [0.1]"
     project = str(sample_project("oeepe_c1_two_heights"))
     for argv in (["compare", str(good_path), str(bad_path)],
                  ["compare", str(bad_path), str(good_path), "--k", "3"],

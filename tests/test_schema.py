@@ -191,6 +191,8 @@ def test_typo_names_the_key_path_and_the_key_meant(parts, tmp_path):
                                    "of a number"),
     ({"mounting": [[1, 0, 0], [0, -1, 0], [0, 0, -10**400]]},
      "mounting[2][2]: an integer of 401 digits is beyond the range of a number"),
+    ({"strips": {"mode": "column", "column": 10**400}}, "strips.column: expected a header "
+     "name or a 0-based column number, got an integer of 401 digits"),
     ({"outliers": {"k": 0}}, "outliers.k: expected a positive number, got 0"),
     ({"strips": {"max_turn_deg": 200}}, "strips.max_turn_deg: expected a number > 0 <= 180 "
                                         "(deg), got 200"),
@@ -235,16 +237,20 @@ def test_issue_cases_refused_naming_the_key(changes, message, tmp_path):
     assert str(err.value).startswith(str(tmp_path / "p.dgcal") + ": ")
 
 
-@pytest.mark.parametrize("text, message", [
-    ('{"dgcalib_project": 1, "outliers": {"k": NaN}}', "NaN is not a JSON number"),
-    ('{"dgcalib_project": 1, "outliers": {"k": Infinity}}', "Infinity is not a JSON number"),
-    ('{"dgcalib_project": 1, "outliers": {"k": 3, "k": 4}}', "key 'k' is given twice"),
-    ('{"dgcalib_project": 1, "k": ' + "1" * 5000 + "}", "a number of more than 4300 digits"),
-])
-def test_json_that_python_would_accept_silently(text, message, tmp_path):
+@pytest.mark.parametrize("text, where, message", [
+    ('{"dgcalib_project": 1,\n "outliers": {"k": NaN}}', ":2", "NaN is not a JSON number "
+     "(write null for an unknown value)"),
+    ('{"dgcalib_project": 1, "name": "NaN, Infinity",\n\n "outliers": {"k": -Infinity}}', ":3",
+     "-Infinity is not a JSON number (write null for an unknown value)"),
+    ('{"dgcalib_project": 1, "outliers": {"k": 3, "k": 4}}', "", "key 'k' is given twice in "
+     "one object (JSON would keep only the last)"),
+    ('{"dgcalib_project": 1,\n "k": ' + "1" * 5000 + "}", ":2", "an integer literal of 5000 "
+     "digits is beyond the range of a number"),
+], ids=["nan", "infinity", "duplicate", "huge-integer"])
+def test_json_that_python_would_accept_silently(text, where, message, tmp_path):
     with pytest.raises(InputError) as err:
         Project.from_json(text, tmp_path / "p.dgcal")
-    assert f"not valid JSON: {message}" in str(err.value)
+    assert str(err.value) == f"{tmp_path / 'p.dgcal'}{where}: not valid JSON: {message}"
 
 
 def test_huge_float_literal_is_refused(tmp_path):
@@ -253,6 +259,15 @@ def test_huge_float_literal_is_refused(tmp_path):
                                                              '1e400, "crs"')
     with pytest.raises(InputError, match="terrain_height_m: Infinity is beyond the range"):
         Project.from_json(text, tmp_path / "p.dgcal")
+
+
+def test_nan_in_a_project_built_in_memory_is_named_as_such():
+    d = {"dgcalib_project": 1, "crs": "EPSG:32632", "at": {"path": "a"},
+         "navigation": {"path": "n"}, "terrain_height_m": float("nan")}
+    with pytest.raises(InputError) as err:
+        Project(d, "p.dgcal").validate()
+    assert str(err.value) == "p.dgcal: terrain_height_m: NaN is not a number (write null for " \
+                             "an unknown value)"
 
 
 def test_defaults_come_from_the_schema():

@@ -23,9 +23,9 @@ from ..core import parallel
 from ..core.calibration import CalibrationResult, CalibrationSettings
 from ..core.system import ALPHA as ALPHA_LEVEL
 from ..errors import InputError
-from . import json_text
+from . import json_text, strict_json
 from .atomic import atomic_write_chunks
-from .calibration_schema import DEFINITION, FORMAT_VERSION, parse_json, validate_calibration
+from .calibration_schema import DEFINITION, FORMAT_VERSION, validate_calibration
 
 
 def _num(x: float | None, digits: int | None = None) -> float | None:
@@ -391,4 +391,4 @@ def read_calibration(path: str | os.PathLike) -> dict:
         raise InputError(path, "calibration file not found") from None
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise InputError(path, f"cannot read: {exc}") from None
-    return validate_calibration(parse_json(text, path), path)
+    return validate_calibration(strict_json.loads(text, path), path)

@@ -7,9 +7,14 @@ file's content goes through (``dgcalib georef``, ``report --calibration``,
 (an unknown key is an error naming its key path and the nearest known key,
 ``boresight.ex: unknown key; did you mean ex_deg?``), every value a consumer
 reads has its type, length and range checked, and the message names the key
-path: ``FILE: boresight.sigma_deg: expected 3 numbers or nulls, got [0.1]``.
-Numbers beyond the range of a float (``1e400``, an integer of 400 digits),
-``NaN`` and ``Infinity`` are errors, not infinities (:func:`parse_json`).
+path, worded as the project file's messages are (:mod:`.schema_nodes`):
+``FILE: boresight.sigma_deg: expected a list of 3 numbers >= 0 (deg) or nulls, got
+1 value(s) [0.1]``. Numbers beyond the range of a float (``1e400``, an integer of
+400 digits), ``NaN`` and ``Infinity`` are errors, not infinities
+(:func:`.strict_json.loads`); texts are not empty and hold no NUL character, except
+where this software writes an empty text for none (``strips[].block``,
+``images[].strip``, ``diagnostics[].check`` and the ``reason`` of a determinable
+``system`` quantity).
 
 **The minimal file** (e.g. typed in from a manufacturer's certificate)::
 
@@ -40,7 +45,8 @@ key                                value
 ``notes``                          free text, or a list of texts
 ``frame``                          ``"grid"`` or ``"ltp"``?
 ``crs``                            a CRS pyproj reads?
-``ltp_origin``                     ``[latitude_deg, longitude_deg(, height_m)]``?
+``ltp_origin``                     ``[latitude_deg, longitude_deg(, height_m)]``
+                                   on the ellipsoid?
 ``outliers``                       ``k`` (> 0?), ``threshold`` (>= 0?), ``rule``
                                    (text), ``scale_deg``, ``scale_m`` (triples >= 0
                                    or null), ``n_flagged`` (integer?)
@@ -83,10 +89,8 @@ A quantity marked determinable must have a value (``system.lever_arm_correction_
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import os
-import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -94,6 +98,7 @@ from ..errors import InputError
 from .schema_nodes import (
     Boolean,
     Choice,
+    Context,
     Integer,
     Invalid,
     Key,
@@ -104,20 +109,15 @@ from .schema_nodes import (
     Nullable,
     Number,
     Section,
-    Style,
     Text,
     kind_of,
     nearest,
+    shown,
 )
 
 FORMAT_VERSION = 1
 DEFINITION = "R_c^b = Rx(ex) Ry(ey) Rz(ez) M"
 SHIFT_MODELS = ("none", "common", "block", "strip", "strip-drift")
-
-#: How the calibration file's messages are worded (:class:`.schema_nodes.Style`).
-STYLE = Style(json_values=True, null_kind=True, or_null=True, tuples=True, float_range=True,
-              and_ranges=True, plural_lists=True, typed_choices=True, file_order=True,
-              needs="a calibration file", known_keys="known keys")
 
 
 # ---------------------------------------------------------------- value types
@@ -130,52 +130,58 @@ class Crs(Text):
 
     what: str = 'a CRS such as "EPSG:32632"'
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
-        super().check(value, path, style, what)
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
+        super().check(value, path, ctx, what)
         from ..core.frames import parse_crs
 
         try:
             parse_crs(value)
         except Exception:  # pyproj.exceptions.CRSError and friends
-            raise style.fail(f"{path}: unknown CRS {style.show(value)}") from None
+            raise ctx.fail(f"{path}: unknown CRS {shown(value)}") from None
 
 
 class Rotation(Matrix3):
     """A 3x3 rotation: rows orthonormal, determinant +1 (numpy imported when checked)."""
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
-        super().check(value, path, style, what)
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
+        super().check(value, path, ctx, what)
         import numpy as np
 
         from ..core.rotations import is_rotation
 
         if not is_rotation(np.array(value, dtype=float), tol=1e-6):
-            raise style.fail(f"{path}: not a rotation (rows must be orthonormal with "
-                             f"determinant +1): {style.show(value, 120)}")
+            raise ctx.fail(f"{path}: not a rotation (rows must be orthonormal with "
+                           f"determinant +1): {shown(value, 120)}")
 
 
 class Notes(Node):
+    """Free text (empty allowed, as the project's ``notes``) or a list of texts."""
+
     def describe(self) -> str:
         return "text or a list of texts"
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         if isinstance(value, str):
-            return
-        if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
-            raise style.expected_error(path, what or self.describe(), value)
+            _FREE_TEXT.check(value, path, ctx)
+        elif isinstance(value, list) and all(isinstance(v, str) for v in value):
+            for i, v in enumerate(value):
+                _FREE_TEXT.check(v, f"{path}[{i}]", ctx)
+        else:
+            raise ctx.expected(path, what or self.describe(), value)
 
 
 class Images(ListOf):
     """``images[]``: a whole-column check first (a 100,000-image file in some
-    10 ms), the per-record walk only to name the first bad record."""
+    0.2 s, a tenth of the walk's time), the per-record walk only to name the first
+    bad record."""
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         if not isinstance(value, list):
             if hasattr(value, "json_blocks"):  # calibration_file.ImageRecords: ours
                 return
-            raise style.expected_error(path, what or self.expected(style), value)
+            raise ctx.expected(path, what or self.expected(), value)
         if not self._fast_ok(value):
-            super().check(value, path, style, what)
+            super().check(value, path, ctx, what)
 
     def _fast_ok(self, images: list) -> bool:
         item = self.item
@@ -189,9 +195,12 @@ class Images(ListOf):
             return False
         none = type(None)
         ids = [im["id"] for im in images]
-        if not set(map(type, ids)) <= {str}:
+        if not set(map(type, ids)) <= {str} or not all(map(str.strip, ids)):
             return False
-        if not set(type(im.get("strip")) for im in images) <= {str, none}:
+        strips = [im.get("strip") for im in images]
+        if not set(map(type, strips)) <= {str, none}:
+            return False
+        if "\0" in "".join(ids) or "\0" in "".join(s for s in strips if s is not None):
             return False
         if not set(type(im.get("used", False)) for im in images) | set(
                 type(im.get("outlier", False)) for im in images) <= {bool}:
@@ -214,19 +223,19 @@ class Images(ListOf):
 # -------------------------------------------------------------------- schema
 
 
-def _determinable_has_value(value: dict, path: str, style: Style) -> None:
+def _determinable_has_value(value: dict, path: str, ctx: Context) -> None:
     det, val = value["determinable"], value["value"]
     if isinstance(det, list):
         for j, (d, v) in enumerate(zip(det, val)):
             if d and v is None:
-                raise style.fail(f"{path}.value[{j}]: null, but determinable[{j}] is true")
+                raise ctx.fail(f"{path}.value[{j}]: null, but determinable[{j}] is true")
     elif det and val is None:
-        raise style.fail(f"{path}.value: null, but determinable is true")
+        raise ctx.fail(f"{path}.value: null, but determinable is true")
 
 
-def _dof_has_p(value: dict, path: str, style: Style) -> None:
+def _dof_has_p(value: dict, path: str, ctx: Context) -> None:
     if value.get("dof") and value.get("p_value") is None:
-        raise style.fail(f"{path}.p_value: null, but dof is {value['dof']}")
+        raise ctx.fail(f"{path}.p_value: null, but dof is {value['dof']}")
 
 
 def _maybe(node: Node, nullable: bool) -> Node:
@@ -248,8 +257,13 @@ def _req(node: Node) -> Key:
 
 
 _ANGLE = {"minimum": -360.0, "maximum": 360.0}
-_TEXT = Text(nonempty=False, nul=True)  # any text (no blank or NUL check)
+_TEXT = Text()  # not blank, no NUL (as the project's texts)
 _TEXT_N = Key(Nullable(_TEXT))
+#: what this software writes empty for none (a strip without images has no block, an
+#: image in no strip no strip, a determinable quantity no reason): files of format
+#: version 1 hold it, so it is read
+_NONE_TEXT = Key(Nullable(Text(nonempty=False)))
+_FREE_TEXT = Text(nonempty=False)  # ``notes``
 _IDS = Key(ListOf(_TEXT))
 _COUNT = Integer(minimum=0)
 _COUNT_N = Key(Nullable(_COUNT))
@@ -271,7 +285,7 @@ STRIP = Section({
     "ex_deg": _num("deg", **_ANGLE), "ey_deg": _num("deg", **_ANGLE),
     "ez_deg": _num("deg", **_ANGLE), "sigma_deg": _triple("deg", 0.0),
     "pc_mean_m": _triple("m"), "pc_std_m": _triple("m", 0.0),
-    "heading_deg": _num("deg"), "block": _TEXT_N,
+    "heading_deg": _num("deg"), "block": _NONE_TEXT,
 })
 BLOCK = Section({
     "id": _req(_TEXT), "n_images": _req(_COUNT), "n_used": _req(_COUNT),
@@ -280,19 +294,19 @@ BLOCK = Section({
     "terrain_height_m": _num("m"), "mean_height_above_ground_m": _num("m"),
 })
 IMAGE = Section({
-    "id": _req(_TEXT), "strip": _TEXT_N, "time": _num("s"),
+    "id": _req(_TEXT), "strip": _NONE_TEXT, "time": _num("s"),
     "used": Key(Boolean()), "outlier": Key(Boolean()),
     "angles_deg": _triple("deg", required=True), "pc_residual_m": _triple("m", required=True),
 })
 PARAMETER3 = Nullable(Section({
     "value": _triple("m", required=True), "sigma": _triple("m", 0.0, required=True),
     "determinable": _req(ListOf(Boolean(), (3,))),
-    "reason": Key(ListOf(Nullable(_TEXT), (3,))),
+    "reason": Key(ListOf(_NONE_TEXT.node, (3,))),
 }, extra=_determinable_has_value))
 PARAMETER1 = Nullable(Section({
     "value": _req(Nullable(Number(unit="mm"))),
     "sigma": _req(Nullable(Number(unit="mm", minimum=0.0))),
-    "determinable": _req(Boolean()), "reason": _TEXT_N,
+    "determinable": _req(Boolean()), "reason": _NONE_TEXT,
 }, extra=_determinable_has_value))
 SHIFT = Section({
     "id": _req(_TEXT), "value_m": _triple("m", required=True),
@@ -327,11 +341,10 @@ CALIBRATION = Section({
     "project": _TEXT_N, "software": _TEXT_N, "created": _TEXT_N, "method": _TEXT_N,
     "notes": Key(Notes()),
     "frame": Key(Nullable(Choice(("grid", "ltp")))),
-    "crs": Key(Nullable(Crs(nonempty=False, nul=True))),
-    "ltp_origin": Key(Nullable(LtpOrigin((Number(unit="deg", minimum=-90.0, maximum=90.0),
-                                          Number(unit="deg", **_ANGLE), Number(unit="m"))))),
+    "crs": Key(Nullable(Crs())),
+    "ltp_origin": Key(Nullable(LtpOrigin())),
     "definition": Key(_TEXT),
-    "mounting": Key(Rotation("a 3x3 rotation matrix (3 rows of 3 numbers)")),
+    "mounting": Key(Rotation("a 3x3 rotation matrix (three rows of three numbers)")),
     "lever_arm": Key(LEVER_ARM),
     "camera": Key(Section({"focal_length_mm": _num("mm", minimum=0.0,
                                                    exclusive_minimum=True)})),
@@ -346,10 +359,12 @@ CALIBRATION = Section({
     "unmatched": Key(Section({"at_only": _IDS, "navigation_only": _IDS})),
     "warnings": _IDS,
     "diagnostics": Key(ListOf(Section({
-        "code": _req(_TEXT), "message": _req(_TEXT), "check": _TEXT_N,
+        "code": _req(_TEXT), "message": _req(_TEXT), "check": _NONE_TEXT,
         "severity": Key(Choice(("warning", "error")))}))),
     "system": Key(SYSTEM),
-})
+}, "a calibration file")
+#: How :func:`validate_calibration` checks (an unknown key known elsewhere is named there).
+CONTEXT = Context(Invalid, CALIBRATION)
 
 
 def _version(data: dict) -> None:
@@ -362,10 +377,10 @@ def _version(data: dict) -> None:
                       + (f" ({near[0]}: did you mean dgcalib_calibration?)" if near else ""))
     version = data["dgcalib_calibration"]
     if isinstance(version, bool) or not isinstance(version, int) or version < 1:
-        raise STYLE.expected_error("dgcalib_calibration", "the format version, an integer >= 1",
-                                   version)
+        raise CONTEXT.expected("dgcalib_calibration", "the format version, an integer >= 1",
+                               version)
     if version > FORMAT_VERSION:
-        raise Invalid(f"calibration format version {STYLE.show(version)} is newer than this "
+        raise Invalid(f"calibration format version {shown(version)} is newer than this "
                       f"software reads (up to {FORMAT_VERSION}); update dgcalib")
 
 
@@ -381,54 +396,14 @@ def validate_calibration(data: Any, path: str | os.PathLike | None = None) -> di
     try:
         if not isinstance(data, dict):
             raise Invalid("not a dgcalib calibration file (expected a JSON object, got "
-                          f"{kind_of(data, tuples=True)})")
+                          f"{kind_of(data)})")
         _version(data)
-        CALIBRATION.check(data, "", STYLE)
+        CALIBRATION.check(data, "", CONTEXT)
         definition = data.get("definition")
         if definition is not None and definition != DEFINITION:
-            raise Invalid(f"definition: {STYLE.show(definition)} is not the convention this "
+            raise Invalid(f"definition: {shown(definition)} is not the convention this "
                           f"software applies, {DEFINITION!r}: convert the angles (and "
                           "write that definition)")
     except Invalid as exc:
         raise InputError(where, str(exc)) from None
     return data
-
-
-# --------------------------------------------------------------- strict JSON
-
-
-def _no_constant(name: str):
-    raise Invalid(f"{name} is not a JSON number (write null for an unknown value)")
-
-
-def _unique_keys(pairs: list[tuple[str, Any]]) -> dict:
-    out = dict(pairs)
-    if len(out) != len(pairs):
-        seen: set = set()
-        key = next(k for k, _ in pairs if k in seen or seen.add(k))
-        raise Invalid(f"key {json.dumps(key)} is given twice in one object")
-    return out
-
-
-_CONSTANT = re.compile(r"[:\[,]\s*(-?Infinity|NaN)\b")
-
-
-def parse_json(text: str, path: str | os.PathLike) -> Any:
-    """Strict JSON: no NaN/Infinity, no duplicate keys (:class:`InputError`). A float
-    literal beyond range (``1e400``) reads as an infinity, which the schema refuses
-    with its key path; an integer literal stays an ``int``, likewise."""
-    try:
-        return json.loads(text, parse_constant=_no_constant, object_pairs_hook=_unique_keys)
-    except json.JSONDecodeError as exc:
-        raise InputError(path, f"not valid JSON: {exc.msg}", exc.lineno, exc.colno) from None
-    except Invalid as exc:
-        m = _CONSTANT.search(text) if "JSON number" in str(exc) else None
-        line = text.count("\n", 0, m.start(1)) + 1 if m else None
-        raise InputError(path, f"not valid JSON: {exc}", line) from None
-    except ValueError as exc:  # an integer literal of more than 4300 digits
-        digits = re.search(r"has (\d+) digits", str(exc))
-        raise InputError(path, "not valid JSON: an integer literal " + (
-            f"of {digits.group(1)} digits " if digits else "") + "is beyond the range of a "
-            "number") from None
-    except RecursionError:
-        raise InputError(path, "not valid JSON: nested too deeply") from None

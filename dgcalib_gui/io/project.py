@@ -24,7 +24,7 @@ from ..core.geometry import FrameSettings
 from ..core.rotations import is_rotation
 from ..core.system import SystemSettings
 from ..errors import InputError
-from . import schema
+from . import schema, strict_json
 from .atomic import atomic_write_text
 from .input_files import decode_utf8, read_bytes
 
@@ -130,7 +130,7 @@ class Project:
 
     @classmethod
     def from_json(cls, text: str, path: str | os.PathLike | None = None) -> Project:
-        data = strict_json(text, path)
+        data = strict_json.loads(text, path)
         project = cls(data, path)
         project.validate()
         return project
@@ -504,35 +504,3 @@ class Project:
 
 def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
-
-
-def _no_constant(name: str):
-    raise ValueError(f"{name} is not a JSON number (write null for an unknown value)")
-
-
-def _unique_keys(pairs: list[tuple[str, Any]]) -> dict:
-    out: dict = {}
-    for key, value in pairs:
-        if key in out:
-            raise ValueError(f"key {key!r} is given twice in one object (JSON would keep only "
-                             "the last)")
-        out[key] = value
-    return out
-
-
-def strict_json(text: str, path: str | os.PathLike | None = None) -> Any:
-    """Parse JSON as the standard says: no NaN or Infinity, no key given twice.
-
-    Raises :class:`InputError` (with the line and column of a syntax error).
-    """
-    try:
-        return json.loads(text, parse_constant=_no_constant, object_pairs_hook=_unique_keys)
-    except json.JSONDecodeError as exc:
-        raise InputError(path, f"not valid JSON: {exc.msg}", exc.lineno, exc.colno) from None
-    except RecursionError:
-        raise InputError(path, "not valid JSON: nested too deeply") from None
-    except ValueError as exc:  # the hooks above, or an integer of over 4300 digits
-        text = str(exc)
-        if "integer string conversion" in text:
-            text = "a number of more than 4300 digits"
-        raise InputError(path, f"not valid JSON: {text}") from None

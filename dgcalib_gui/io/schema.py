@@ -7,7 +7,7 @@ that writes the key reference of ``docs/project-file.md``
 its key path and the nearest known key (``lever_arm.camera: unknown key; did you
 mean camera_m?``); every value has its type and range checked, sections included,
 with the key path in the message. Free text goes into ``notes``. The value types
-are :mod:`.schema_nodes`' (in their default :class:`~.schema_nodes.Style`).
+are :mod:`.schema_nodes`', worded as the calibration file's.
 
 Checks that join several keys (a grid frame needs a projected CRS, a
 trajectory needs its events file, ...) are in :mod:`dgcalib_gui.io.project`.
@@ -24,6 +24,7 @@ from .schema_nodes import (
     AnyOf,
     Boolean,
     Choice,
+    Context,
     Fail,
     Integer,
     Key,
@@ -34,28 +35,10 @@ from .schema_nodes import (
     Nullable,
     Number,
     Section,
-    Style,
     Text,
 )
 from .schema_nodes import nearest as nearest  # re-exported: io/project.py uses them
 from .schema_nodes import shown as shown
-
-
-def _leaf_paths(section: Section, prefix: str = "") -> list[str]:
-    out = []
-    for key, spec in section.keys.items():
-        path = f"{prefix}{key}"
-        out.append(path)
-        node = spec.node.node if isinstance(spec.node, Nullable) else spec.node
-        if isinstance(node, Section):
-            out += _leaf_paths(node, path + ".")
-    return out
-
-
-def _elsewhere(key: str) -> list[str]:
-    """The key paths of the project schema that end in ``key``."""
-    return sorted(p for p in _leaf_paths(project_schema()) if p.rsplit(".", 1)[-1] == key)
-
 
 # ---------------------------------------------------------------- the project
 
@@ -70,7 +53,7 @@ HEIGHT_UNITS = ("m", "ft", "us-ft")
 
 
 def vector3(unit: str) -> ListOf:
-    return ListOf(Number(unit=unit), (3,), what=f"list of 3 numbers ({unit})")
+    return ListOf(Number(unit=unit), (3,))  # "list of 3 numbers (m)"
 
 
 def positive_sigmas(lengths: tuple[int, ...], unit: str, what: str) -> AnyOf:
@@ -267,7 +250,7 @@ def reference_rows(section: Section, prefix: str = "") -> list[tuple[str, str, s
 
 def check(section: Section, value: Any, fail: Fail) -> None:
     """Validate a project dictionary; raise ``fail(message)`` at the first problem."""
-    section.check(value, "", Style(fail=fail, elsewhere=_elsewhere))
+    section.check(value, "", Context(fail, section))
 
 
 _SCHEMA: list[Section] = []

@@ -2,14 +2,13 @@
 and the calibration file's (:mod:`.calibration_schema`).
 
 Small declarative nodes (:class:`Number`, :class:`ListOf`, :class:`Section`, ...):
-``check(value, path, style)`` raises ``style.fail(message)``, a one-line message that
-starts with the key path (``boresight.sigma_deg: expected 3 numbers or nulls, got
-[0.1]``); ``describe()`` is the node's type in the key reference of
-``docs/project-file.md``, :meth:`Node.expected` what a message says was expected.
-
-The two files' messages were worded apart, and users read them as they are: a
-:class:`Style` holds every difference, one field a difference (its defaults are the
-project file's). Plain Python: no numpy or pyproj, difflib imported for a typo's nearest key.
+``check(value, path, ctx)`` raises ``ctx.fail(message)``, a one-line message that
+starts with the key path (``boresight.sigma_deg: expected a list of 3 numbers >= 0
+(deg) or nulls, got 1 value(s) [0.1]``); ``describe()`` is the node's type in the
+key reference of ``docs/project-file.md``, :meth:`Node.expected` what a message says
+was expected. Both files' messages are worded alike: a :class:`Context` carries what
+differs between the two files' checks, which is no wording (see its docstring).
+Plain Python: no numpy or pyproj, difflib imported for a typo's nearest key.
 """
 
 from __future__ import annotations
@@ -34,31 +33,47 @@ class Invalid(ValueError):
 # ------------------------------------------------------------------ messages
 
 
-def shown(value: Any, limit: int = 60, json_values: bool = False) -> str:
-    """A value as text for messages, shortened: text Python-quoted (``'utm'``), an
-    integer beyond 10**30 by its number of digits. ``json_values``: text as JSON
-    (``"utm"``), the digits counted from the bits (one too many just below a power of
-    ten), a value JSON does not know by its ``repr`` inside the JSON text."""
+def digit_count(n: int) -> int:
+    """The number of decimal digits of ``abs(n)``, exactly, without ``str(n)`` (which
+    refuses integers of more than 4300 digits)."""
+    n = abs(n)
+    d = int(n.bit_length() * math.log10(2)) + 1  # the float product may be one off
+    if d > 1 and n < 10 ** (d - 1):
+        d -= 1
+    elif n >= 10**d:
+        d += 1
+    return d
+
+
+def shown(value: Any, limit: int = 60) -> str:
+    """A value as text for messages, shortened: text Python-quoted (``'utm'``), other
+    values as JSON (``[0.1, null]``), an integer beyond 10**30 by its number of digits."""
     if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**30:
-        digits = (int(value.bit_length() * math.log10(2)) + 1 if json_values
-                  else len(str(abs(value))))
-        return f"an integer of {digits} digits"
-    if isinstance(value, str) and not json_values:
+        return f"an integer of {digit_count(value)} digits"
+    if isinstance(value, str):
         text = repr(value)
         return text if len(text) <= limit else text[: limit - 4] + "...'"
     try:
-        text = json.dumps(value, ensure_ascii=False, default=repr if json_values else None)
+        text = json.dumps(value, ensure_ascii=False)
     except (TypeError, ValueError):
         text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def kind_of(value: Any, tuples: bool = False) -> str:
-    """The JSON kind of a value for messages (``a number``); ``tuples``: a tuple is a list."""
+def kind_of(value: Any) -> str:
+    """The JSON kind of a value for messages (``a number``); else its type's name."""
     kinds = ((type(None), "null"), (bool, "true or false"), ((int, float), "a number"),
-             (str, "text"), ((list, tuple) if tuples else list, "a list"), (dict, "an object"))
+             (str, "text"), (list, "a list"), (dict, "an object"))
     return next((name for types, name in kinds if isinstance(value, types)),
                 type(value).__name__)
+
+
+def got(value: Any) -> str:
+    """``a number 12``, ``text 'x'``, ``null``, ``an integer of 401 digits``: what a
+    message says the value was."""
+    text = shown(value)
+    return text if value is None or text.startswith("an integer of ") else \
+        f"{kind_of(value)} {text}"
 
 
 def nearest(key: str, known: Iterable[str]) -> str | None:
@@ -77,98 +92,72 @@ def nearest(key: str, known: Iterable[str]) -> str | None:
 
 
 @dataclass(frozen=True)
-class Style:
-    """How a schema words its messages and what it takes beyond JSON values.
+class Context:
+    """What a check needs besides the value and its key path.
 
-    The defaults are the project file's; each field after ``fail`` is one way the
-    calibration file's differ (:data:`.calibration_schema.STYLE` sets them all).
+    No wording: both files' messages are worded alike. What does differ:
+
+    - ``fail``: the exception a message becomes. The project validation raises its
+      :class:`~dgcalib_gui.errors.InputError` at once (``Project._fail``, which names
+      the project file); the calibration check raises :class:`Invalid`, which
+      :func:`.calibration_schema.validate_calibration` turns into an ``InputError``
+      naming the file (or ``"calibration"`` for a content built in memory).
+    - ``root``: the whole schema, for an unknown key that is known elsewhere in it
+      (``k: unknown key here; did you mean outliers.k?``); None: no such hint.
     """
 
-    fail: Fail = Invalid  #: makes the exception a check raises from its message
-    #: values shown as JSON (:func:`shown`), choices listed quoted (``one of "grid", "ltp"``)
-    json_values: bool = False
-    null_kind: bool = False  #: a null shown by its kind and value: ``got null null``
-    or_null: bool = False  #: a nullable value's message says so: ``a number (s) or null``
-    tuples: bool = False  #: a tuple is a list (contents built in memory)
-    #: an integer beyond float range is refused too, an infinity or NaN named as such
-    #: (else every non-finite number is "beyond the range of a number")
-    float_range: bool = False
-    #: ranges written ``> 0``, ``>= -360 and <= 360``; else ``positive``, ``> 0 <= 180``
-    and_ranges: bool = False
-    #: lists said by their items' plural (``a list of texts``, ``3 numbers or nulls``), a
-    #: wrong length by the value alone (``got [0.1]``, not ``got 1 value(s) [0.1]``)
-    plural_lists: bool = False
-    #: a choice that is not text is a wrong type; no nearest choice guessed
-    typed_choices: bool = False
-    #: a section's required keys checked first, then its values in the file's order
-    #: (else key by key in the schema's order)
-    file_order: bool = False
-    #: a missing key lists its section's required keys (``boresight needs ex_deg, ...``),
-    #: this name for the top level; empty: the missing key's meaning
-    needs: str = ""
-    known_keys: str = "known keys here"  #: before the known keys when none is near
-    #: the key paths elsewhere in the schema ending in a key, for ``k: unknown key
-    #: here; did you mean outliers.k?``
-    elsewhere: Callable[[str], list[str]] | None = None
+    fail: Fail = Invalid
+    root: Section | None = None
 
-    def show(self, value: Any, limit: int = 60) -> str:
-        return shown(value, limit, self.json_values)
-
-    def got(self, value: Any) -> str:
-        """``a number 12``, ``text 'x'``: what a message says the value was."""
-        if value is None and not self.null_kind:
-            return "null"
-        return f"{kind_of(value, self.tuples)} {self.show(value)}"
-
-    def is_list(self, value: Any) -> bool:
-        return isinstance(value, (list, tuple) if self.tuples else list)
-
-    def expected_error(self, path: str, what: str, value: Any) -> Exception:
+    def expected(self, path: str, what: str, value: Any) -> Exception:
         """``path: expected what, got a number 12`` (an id given as a number: in quotes)."""
         hint = ""
         if what.startswith(("an image id", "a strip id")) and kind_of(value) == "a number":
             hint = f" (write it in quotes, \"{value}\": ids are compared as written)"
-        return self.fail(f"{path}: expected {what}, got {self.got(value)}{hint}")
+        return self.fail(f"{path}: expected {what}, got {got(value)}{hint}")
+
+    def elsewhere(self, key: str) -> list[str]:
+        """The key paths of the schema (its sections, not list items) ending in ``key``."""
+        if self.root is None:
+            return []
+        return sorted(p for p in key_paths(self.root) if p.rsplit(".", 1)[-1] == key)
 
 
 # --------------------------------------------------------------------- nodes
 
 
 class Node:
-    """A value's type: :meth:`check` raises ``style.fail(message)`` naming the key path,
+    """A value's type: :meth:`check` raises ``ctx.fail(message)`` naming the key path,
     saying ``what`` was expected (default :meth:`expected`; a :class:`Nullable` passes its)."""
 
-    null_suffix = " or null"  #: how "or null" follows the expected text of a nullable value
-    plurals = ""  #: the items of a list of these, if not :meth:`expected` (``numbers``)
-
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         raise NotImplementedError
 
     def describe(self) -> str:
         """The type in the key reference of ``docs/project-file.md`` (default: ``what``)."""
         return self.what  # the nodes that have one; the others define their own
 
-    def expected(self, style: Style) -> str:
+    def expected(self) -> str:
         """What a message says was expected (``a number >= 0 (deg)``)."""
         return self.describe()
 
-    def plural(self, style: Style) -> str:
-        return self.plurals or self.expected(style)
+    def plural(self) -> str:
+        """The items of a list of these (``numbers >= 0 (deg)``)."""
+        return self.expected()
 
 
-def _float(value: int | float, path: str, style: Style) -> float:
-    """A JSON number as a finite float, else ``style.fail``."""
+def _float(value: int | float, path: str, ctx: Context) -> float:
+    """A JSON number as a finite float, else ``ctx.fail``."""
     try:
         x = float(value)
-    except OverflowError:
-        raise style.fail(f"{path}: {style.show(value)} is beyond the range of a number") from None
+    except OverflowError:  # an integer beyond float range
+        raise ctx.fail(f"{path}: {shown(value)} is beyond the range of a number") from None
     if math.isfinite(x):
         return x
-    if not style.float_range:
-        raise style.fail(f"{path}: {style.show(value)} is beyond the range of a number")
-    if math.isinf(x):  # a literal such as 1e400 reads as an infinity
-        raise style.fail(f"{path}: a number beyond the range of a float (infinite)")
-    raise style.fail(f"{path}: NaN is not a number (write null for an unknown value)")
+    if math.isnan(x):  # only in contents built in memory: strict JSON has no NaN
+        raise ctx.fail(f"{path}: NaN is not a number (write null for an unknown value)")
+    # a literal such as 1e400 reads as an infinity
+    raise ctx.fail(f"{path}: {shown(x)} is beyond the range of a number")
 
 
 @dataclass
@@ -177,36 +166,38 @@ class Number(Node):
     maximum: float | None = None
     exclusive_minimum: bool = False
     unit: str = ""
-    plurals = "numbers"
 
-    def _words(self, and_ranges: bool) -> str:
+    def _words(self, noun: str) -> str:
         lo, hi = self.minimum, self.maximum
-        parts = ["number"]
+        parts = [noun]
         if lo is not None:
-            if lo == 0 and self.exclusive_minimum and hi is None and not and_ranges:
-                parts = ["positive number"]
+            if lo == 0 and self.exclusive_minimum and hi is None:
+                parts = [f"positive {noun}"]
             else:
                 parts.append(f"{'>' if self.exclusive_minimum else '>='} {lo:g}")
         if hi is not None:
-            parts.append(("and " if and_ranges and lo is not None else "") + f"<= {hi:g}")
+            parts.append(f"<= {hi:g}")
         text = " ".join(parts)
         return f"{text} ({self.unit})" if self.unit else text
 
     def describe(self) -> str:
-        return self._words(False)
+        return self._words("number")
 
-    def expected(self, style: Style) -> str:
-        return "a " + self._words(style.and_ranges)
+    def expected(self) -> str:
+        return "a " + self._words("number")
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
-        what = what or self.expected(style)
+    def plural(self) -> str:
+        return self._words("numbers")
+
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
+        what = what or self.expected()
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise style.expected_error(path, what, value)
-        x = _float(value, path, style)
+            raise ctx.expected(path, what, value)
+        x = _float(value, path, ctx)
         lo, hi = self.minimum, self.maximum
         if (lo is not None and (x <= lo if self.exclusive_minimum else x < lo)) or (
                 hi is not None and x > hi):
-            raise style.fail(f"{path}: expected {what}, got {style.show(value)}")
+            raise ctx.fail(f"{path}: expected {what}, got {shown(value)}")
 
 
 @dataclass
@@ -216,59 +207,62 @@ class Integer(Node):
     def describe(self) -> str:
         return "integer" + (f" >= {self.minimum}" if self.minimum is not None else "")
 
-    def expected(self, style: Style) -> str:
+    def expected(self) -> str:
         return "an " + self.describe()
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
-        what = what or self.expected(style)
+    def plural(self) -> str:
+        return "integers" + (f" >= {self.minimum}" if self.minimum is not None else "")
+
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
+        what = what or self.expected()
         if isinstance(value, bool) or not isinstance(value, int):
-            raise style.expected_error(path, what, value)
-        if style.float_range:
-            _float(value, path, style)
+            raise ctx.expected(path, what, value)
+        _float(value, path, ctx)  # an integer of 400 digits is no count or index
         if self.minimum is not None and value < self.minimum:
-            raise style.fail(f"{path}: expected {what}, got {style.show(value)}")
+            raise ctx.fail(f"{path}: expected {what}, got {shown(value)}")
 
 
 @dataclass
 class Boolean(Node):
-    plurals = "values true or false"
-
     def describe(self) -> str:
         return "true or false"
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def plural(self) -> str:
+        return "values true or false"
+
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         if not isinstance(value, bool):
-            raise style.expected_error(path, what or self.describe(), value)
+            raise ctx.expected(path, what or self.describe(), value)
 
 
 @dataclass
 class Text(Node):
-    """Text; ``nonempty``: not blank; ``nul``: NUL characters allowed; ``is_path``: a
-    file path of bounded length."""
+    """Text without NUL characters; ``nonempty``: not blank; ``is_path``: a file path
+    of bounded length."""
 
     what: str = "text"
     nonempty: bool = True
     is_path: bool = False
-    nul: bool = False
-    plurals = "texts"
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def plural(self) -> str:
+        return "texts"
+
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         what = what or self.what
         if not isinstance(value, str):
-            raise style.expected_error(path, what, value)
+            raise ctx.expected(path, what, value)
         if self.nonempty and not value.strip():
-            raise style.fail(f"{path}: expected {what}, got an empty text")
-        if not self.nul and "\0" in value:
-            raise style.fail(f"{path}: contains a NUL character")
+            raise ctx.fail(f"{path}: expected {what}, got an empty text")
+        if "\0" in value:
+            raise ctx.fail(f"{path}: contains a NUL character")
         if self.is_path:
             if len(value) > MAX_PATH_CHARS:
-                raise style.fail(f"{path}: a path of {len(value)} characters is too long "
-                                 f"(at most {MAX_PATH_CHARS})")
+                raise ctx.fail(f"{path}: a path of {len(value)} characters is too long "
+                               f"(at most {MAX_PATH_CHARS})")
             long = [p for p in value.replace("\\", "/").split("/") if len(p) > MAX_NAME_CHARS]
             if long:
-                raise style.fail(f"{path}: a file or folder name of {len(long[0])} characters "
-                                 f"is too long (at most {MAX_NAME_CHARS}): "
-                                 f"{style.show(long[0], 40)}")
+                raise ctx.fail(f"{path}: a file or folder name of {len(long[0])} characters "
+                               f"is too long (at most {MAX_NAME_CHARS}): {shown(long[0], 40)}")
 
 
 @dataclass
@@ -278,19 +272,15 @@ class Choice(Node):
     def describe(self) -> str:
         return " \\| ".join(f"`{v}`" for v in self.values)
 
-    def expected(self, style: Style) -> str:
-        return "one of " + ", ".join(f'"{v}"' if style.json_values else v for v in self.values)
+    def expected(self) -> str:
+        return "one of " + ", ".join(self.values)
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         if isinstance(value, str) and value in self.values:
             return
-        what = what or self.expected(style)
-        if style.typed_choices and not isinstance(value, str):
-            raise style.expected_error(path, what, value)
-        guess = (nearest(value, self.values) if isinstance(value, str)
-                 and not style.typed_choices else None)
-        raise style.fail(f"{path}: {style.show(value)} is not {what}"
-                         + (f"; did you mean {guess}?" if guess else ""))
+        guess = nearest(value, self.values) if isinstance(value, str) else None
+        raise ctx.fail(f"{path}: {shown(value)} is not {what or self.expected()}"
+                       + (f"; did you mean {guess}?" if guess else ""))
 
 
 @dataclass
@@ -300,15 +290,15 @@ class Nullable(Node):
     def describe(self) -> str:
         return f"{self.node.describe()} or null"
 
-    def expected(self, style: Style) -> str:
-        return self.node.expected(style) + (self.node.null_suffix if style.or_null else "")
+    def expected(self) -> str:
+        return self.node.expected()
 
-    def plural(self, style: Style) -> str:
-        return f"{self.node.plural(style)} or nulls"
+    def plural(self) -> str:
+        return f"{self.node.plural()} or nulls"
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         if value is not None:
-            self.node.check(value, path, style, what or self.expected(style))
+            self.node.check(value, path, ctx, what)
 
 
 @dataclass
@@ -316,53 +306,42 @@ class AnyOf(Node):
     nodes: tuple[Node, ...]
     what: str
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         for node in self.nodes:
             try:
-                node.check(value, path, style)
+                node.check(value, path, ctx)
                 return
             except Exception:  # noqa: PERF203 - try the next alternative
                 continue
-        raise style.expected_error(path, what or self.what, value)
+        raise ctx.expected(path, what or self.what, value)
 
 
 @dataclass
 class ListOf(Node):
-    item: Node
-    lengths: tuple[int, ...] | None = None  # allowed lengths, None: any
-    what: str = ""
+    """A list of ``item`` values; ``lengths``: the allowed lengths (None: any)."""
 
-    @property
-    def null_suffix(self) -> str:  # "3 numbers or nulls, or null"
-        return " or null" if self.lengths is None else ", or null"
+    item: Node
+    lengths: tuple[int, ...] | None = None
+    what: str = ""
 
     def describe(self) -> str:
         if self.what:
             return self.what
         n = "" if self.lengths is None else " or ".join(map(str, self.lengths)) + " "
-        return f"list of {n}{self.item.describe()}"
+        return f"list of {n}{self.item.plural()}"
 
-    def expected(self, style: Style) -> str:
-        if not style.plural_lists:
-            return f"a {self.describe()}"
-        if self.what:
-            return self.what
-        if self.lengths is None:
-            return f"a list of {self.item.plural(style)}"
-        return f"{' or '.join(map(str, self.lengths))} {self.item.plural(style)}"
+    def expected(self) -> str:
+        return f"a {self.describe()}"
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
-        what = what or self.expected(style)
-        fixed = self.lengths is not None
-        if not style.is_list(value):
-            if fixed and style.plural_lists:
-                raise style.fail(f"{path}: expected {what}, got {style.show(value)}")
-            raise style.expected_error(path, what, value)
-        if fixed and len(value) not in self.lengths:
-            n = "" if style.plural_lists else f"{len(value)} value(s) "
-            raise style.fail(f"{path}: expected {what}, got {n}{style.show(value)}")
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
+        what = what or self.expected()
+        if not isinstance(value, list):
+            raise ctx.expected(path, what, value)
+        if self.lengths is not None and len(value) not in self.lengths:
+            raise ctx.fail(f"{path}: expected {what}, got {len(value)} value(s) "
+                           f"{shown(value)}")
         for i, v in enumerate(value):
-            self.item.check(v, f"{path}[{i}]", style)
+            self.item.check(v, f"{path}[{i}]", ctx)
 
 
 @dataclass
@@ -373,19 +352,19 @@ class MapOf(Node):
     value: Node
     what: str
 
-    def expected(self, style: Style) -> str:
+    def expected(self) -> str:
         return f"an object ({self.what})"
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         if not isinstance(value, dict):
-            raise style.expected_error(path, what or self.expected(style), value)
+            raise ctx.expected(path, what or self.expected(), value)
         known = self.keys()
         for key, v in value.items():
             if key not in known:
-                guess = nearest(key, known)
+                guess = nearest(str(key), known)
                 hint = f"did you mean {guess}?" if guess else f"known: {', '.join(known)}"
-                raise style.fail(f"{path}.{key}: unknown role; {hint}")
-            self.value.check(v, f"{path}.{key}", style)
+                raise ctx.fail(f"{path}.{key}: unknown role; {hint}")
+            self.value.check(v, f"{path}.{key}", ctx)
 
 
 _MISSING = object()
@@ -411,63 +390,73 @@ def _join(path: str, key: str) -> str:
 
 @dataclass
 class Section(Node):
-    """A JSON object with known keys; ``extra(value, path, style)`` checks across keys."""
+    """A JSON object with known keys, checked in the schema's order;
+    ``extra(value, path, ctx)`` checks across keys. ``what`` names the object in the
+    docs and, for the top level, in a missing key's message."""
 
     keys: dict[str, Key]
     what: str = ""
-    extra: Callable[[dict, str, Style], None] | None = field(default=None, repr=False)
+    extra: Callable[[dict, str, Context], None] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.names = frozenset(self.keys)
         self.required = tuple(k for k, spec in self.keys.items() if spec.required)
 
     def describe(self) -> str:
-        return self.what or self.expected(Style())
+        return self.what or self.expected()
 
-    def expected(self, style: Style) -> str:
+    def expected(self) -> str:
         return "an object {" + ", ".join(self.keys) + "}"
 
-    def plural(self, style: Style) -> str:
+    def plural(self) -> str:
         return "objects {" + ", ".join(self.keys) + "}"
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
         if not isinstance(value, dict):
             where = f"{path}: " if path else ""
-            raise style.fail(f"{where}expected {what or self.expected(style)}, got "
-                             f"{style.got(value)}")
+            raise ctx.fail(f"{where}expected {what or self.expected()}, got {got(value)}")
         for key in value:
             if key not in self.names:
-                raise style.fail(self._unknown(str(key), path, style))
-        if style.file_order:
-            for key in self.required:
-                if key not in value:
-                    raise style.fail(self._missing(key, path, style))
-            for key, v in value.items():
-                self.keys[key].node.check(v, _join(path, key), style)
-        else:
-            for key, spec in self.keys.items():
-                if key in value:
-                    spec.node.check(value[key], _join(path, key), style)
-                elif spec.required:
-                    raise style.fail(self._missing(key, path, style))
+                raise ctx.fail(self._unknown(str(key), path, ctx))
+        for key, spec in self.keys.items():
+            if key in value:
+                spec.node.check(value[key], _join(path, key), ctx)
+            elif spec.required:
+                raise ctx.fail(self._missing(key, path))
         if self.extra is not None:
-            self.extra(value, path, style)
+            self.extra(value, path, ctx)
 
-    def _unknown(self, key: str, path: str, style: Style) -> str:
+    def _unknown(self, key: str, path: str, ctx: Context) -> str:
         sub = _join(path, key)
         guess = nearest(key, self.keys)
         if guess is not None:
             return f"{sub}: unknown key; did you mean {guess}?"
-        elsewhere = style.elsewhere(key) if style.elsewhere is not None else []
+        elsewhere = ctx.elsewhere(key)
         if elsewhere:
             return f"{sub}: unknown key here; did you mean {elsewhere[0]}?"
-        return f"{sub}: unknown key; {style.known_keys}: {', '.join(self.keys)}"
+        return f"{sub}: unknown key; known keys here: {', '.join(self.keys)}"
 
-    def _missing(self, key: str, path: str, style: Style) -> str:
-        if not style.needs:
-            return f"{_join(path, key)}: missing ({self.keys[key].doc})"
-        return (f"{_join(path, key)}: missing ({path or style.needs} needs "
+    def _missing(self, key: str, path: str) -> str:
+        """``key: missing (its meaning)``; a key without one documented: what its
+        section needs (``boresight needs ex_deg, ey_deg, ez_deg``)."""
+        doc = self.keys[key].doc
+        if doc:
+            return f"{_join(path, key)}: missing ({doc})"
+        return (f"{_join(path, key)}: missing ({path or self.what} needs "
                 f"{', '.join(self.required)})")
+
+
+def key_paths(section: Section, prefix: str = "") -> list[str]:
+    """Every key path of a section and of its sections (nullable ones too; not the
+    sections of list items), in schema order."""
+    out = []
+    for key, spec in section.keys.items():
+        path = f"{prefix}{key}"
+        out.append(path)
+        node = spec.node.node if isinstance(spec.node, Nullable) else spec.node
+        if isinstance(node, Section):
+            out += key_paths(node, path + ".")
+    return out
 
 
 _ELLIPSOID = (("latitude_deg", -90.0, 90.0), ("longitude_deg", -180.0, 360.0),
@@ -477,28 +466,23 @@ _ELLIPSOID = (("latitude_deg", -90.0, 90.0), ("longitude_deg", -180.0, 360.0),
 @dataclass
 class LtpOrigin(Node):
     """``[latitude_deg, longitude_deg(, height_m)]``: numbers on the ellipsoid (the
-    limits of a point of the Earth, their own message), or each of type ``numbers[i]``."""
-
-    numbers: tuple[Node, Node, Node] | None = None
+    limits of a point of the Earth, with their own message)."""
 
     def describe(self) -> str:
         return "[latitude_deg, longitude_deg, height_m] (height optional, 0)"
 
-    def expected(self, style: Style) -> str:
+    def expected(self) -> str:
         return "[latitude_deg, longitude_deg, height_m]"
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
-        if not style.is_list(value) or len(value) not in (2, 3):
-            raise style.expected_error(path, what or self.expected(style), value)
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
+        if not isinstance(value, list) or len(value) not in (2, 3):
+            raise ctx.expected(path, what or self.expected(), value)
         for i, v in enumerate(value):
-            if self.numbers is not None:
-                self.numbers[i].check(v, f"{path}[{i}]", style)
-                continue
-            Number().check(v, f"{path}[{i}]", style)
+            Number().check(v, f"{path}[{i}]", ctx)
             name, lo, hi = _ELLIPSOID[i]
             if not lo <= v <= hi:
-                raise style.fail(f"{path}[{i}]: {name} {style.show(v)} is not on the ellipsoid "
-                                 f"(expected {lo:g} .. {hi:g})")
+                raise ctx.fail(f"{path}[{i}]: {name} {shown(v)} is not on the ellipsoid "
+                               f"(expected {lo:g} .. {hi:g})")
 
 
 @dataclass
@@ -511,13 +495,13 @@ class Matrix3(Node):
     def describe(self) -> str:
         return self.doc
 
-    def expected(self, style: Style) -> str:
+    def expected(self) -> str:
         return self.what
 
-    def check(self, value: Any, path: str, style: Style, what: str | None = None) -> None:
-        if not (style.is_list(value) and len(value) == 3
-                and all(style.is_list(r) and len(r) == 3 for r in value)):
-            raise style.expected_error(path, what or self.what, value)
+    def check(self, value: Any, path: str, ctx: Context, what: str | None = None) -> None:
+        if not (isinstance(value, list) and len(value) == 3
+                and all(isinstance(r, list) and len(r) == 3 for r in value)):
+            raise ctx.expected(path, what or self.what, value)
         for i, row in enumerate(value):
             for j, v in enumerate(row):
-                Number().check(v, f"{path}[{i}][{j}]", style)
+                Number().check(v, f"{path}[{i}][{j}]", ctx)
