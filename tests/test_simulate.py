@@ -74,6 +74,18 @@ def _sha(folder: Path) -> dict[str, str]:
             for p in sorted(folder.rglob("*")) if p.is_file() and p.suffix != ".py"}
 
 
+def _tracked(folder: Path) -> set[str] | None:
+    """The files git tracks under ``folder`` (relative), or None outside a git checkout."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "ls-files", "-z", "."], cwd=folder, capture_output=True,
+                             check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return {p for p in out.decode().split("\0") if p}
+
+
 def _load_make_samples():
     spec = importlib.util.spec_from_file_location("make_samples", SAMPLES / "make_samples.py")
     mod = importlib.util.module_from_spec(spec)
@@ -234,10 +246,15 @@ def test_make_samples_is_deterministic_and_committed(tmp_path):
     mod.main([str(tmp_path / "b")])
     a, b = _sha(tmp_path / "a"), _sha(tmp_path / "b")
     assert a == b and len(a) == 1 + 4 * len(mod.SAMPLES)
-    # the folders make_samples writes (other generators own other sample folders)
-    ours = {"README.md"} | {s.name for s in mod.SAMPLES}
-    committed = {k: v for k, v in _sha(SAMPLES).items() if k.split("/")[0] in ours}
+    # every file make_samples writes is committed as written; files a user makes beside
+    # them (a calibration, a report: ignored by git) are not the generator's business
+    committed = {k: hashlib.sha256((SAMPLES / k).read_bytes()).hexdigest()
+                 for k in a if (SAMPLES / k).is_file()}
     assert committed == a
+    tracked = _tracked(SAMPLES)
+    if tracked is not None:
+        ours = {"README.md"} | {s.name for s in mod.SAMPLES}
+        assert {k for k in tracked if k.split("/")[0] in ours and not k.endswith(".py")} == set(a)
     for name in a:
         assert (tmp_path / "a" / name).stat().st_size < 100_000
 
