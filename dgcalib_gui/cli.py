@@ -277,87 +277,152 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+PROJECT_HELP = "project file (.dgcal, JSON: docs/project-file.md)"
+
+
+def _formats_epilog() -> str:
+    """The input formats, from the one table of formats (io/formats.py)."""
+    from .io import formats
+
+    lines = ["input formats (at.format, navigation.format; docs/formats.md):"]
+    for name in (*formats.AT_FORMATS, *formats.NAVIGATION_FORMATS):
+        lines.append(f"  {name:16} {formats.description(name)}")
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
     parser = argparse.ArgumentParser(
-        prog="dgcalib", description="GPS/IMU boresight calibration of aerial cameras.")
+        prog="dgcalib", description="GPS/IMU system calibration of aerial cameras: boresight, "
+        "lever arms, GNSS shifts, camera constant. Exit status: 0 done, 1 cancelled or "
+        "internal error, 2 bad input (one line on stderr), 3 calibrate --strict with "
+        "warnings.", epilog=_formats_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"dgcalib {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("calibrate", help="estimate the boresight and write the calibration file")
-    p.add_argument("project", help="project file (.dgcal)")
-    p.add_argument("-o", "--output", help="calibration file to write "
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p = sub.add_parser("calibrate", help="estimate the boresight and write the calibration file",
+                       description="Estimate the boresight (and the system calibration the "
+                       "project asks for), print the summary, write the calibration file.")
+    p.add_argument("project", help=PROJECT_HELP)
+    p.add_argument("-o", "--output", metavar="CALIB.json", help="calibration file to write "
                    "(default: PROJECT.calibration.json beside the project)")
-    p.add_argument("--exclude-strip", action="append", default=[], metavar="ID",
-                   help="leave a strip out of the block estimate (repeatable)")
-    p.add_argument("--method", choices=("paper-linear", "iterated"))
-    p.add_argument("--k", type=positive, help="outlier threshold in sigmas, any positive "
-                   "number (default: the project's outliers.k, else 3)")
+    p.add_argument("--exclude-strip", action="extend", nargs="+", default=[], metavar="ID",
+                   help="strip id(s) to leave out of the block estimate, added to the "
+                   "project's strips.disabled; several after one flag, or the flag repeated "
+                   "(default: none)")
+    p.add_argument("--method", choices=("iterated", "paper-linear"),
+                   help="iterated: the exact rotation mean; paper-linear: the paper's eq. (8) "
+                   "in one step (default: the project's method, else iterated)")
+    p.add_argument("--k", type=positive, help="outlier threshold in sigmas of one normal "
+                   "value, any positive number (default: the project's outliers.k, else 3)")
     p.add_argument("--strict", action="store_true",
                    help="exit 3 (after writing the calibration file) when there is any "
-                   "warning, for pipelines")
+                   "warning, for pipelines (default: off)")
     p.set_defaults(func=cmd_calibrate)
-    p = sub.add_parser("info", help="what the project reads: images, matches, strips, frame")
-    p.add_argument("project")
+    p = sub.add_parser("info", help="what the project reads: images, matches, strips, frame",
+                       description="Read the project's files and print what they hold: "
+                       "images read and matched, unmatched ids, strips, frame, CRS, units, "
+                       "trajectory facts; nothing is written.")
+    p.add_argument("project", help=PROJECT_HELP)
     p.set_defaults(func=cmd_info)
     p = sub.add_parser("events", help="write the navigation interpolated at the exposure "
-                       "events (trajectory projects) as a per-image text navigation file")
-    p.add_argument("project")
-    p.add_argument("-o", "--output", required=True, help="text navigation file to write")
+                       "events (trajectory projects) as a per-image text navigation file",
+                       description="For a project whose navigation is a trajectory (sbet, "
+                       "trajectory-text) with exposure events: write the navigation "
+                       "interpolated at each event as a per-image 'text' navigation file.")
+    p.add_argument("project", help=PROJECT_HELP + " with a trajectory navigation")
+    p.add_argument("-o", "--output", required=True, metavar="NAV.txt",
+                   help="text navigation file to write (required)")
     p.set_defaults(func=cmd_events)
     p = sub.add_parser("georef", help="direct georeferencing: camera exterior orientation "
-                       "from the navigation and a calibration file")
-    p.add_argument("project")
-    p.add_argument("--calibration", help="calibration file (default: "
-                   "PROJECT.calibration.json beside the project)")
-    p.add_argument("--navigation", action="append", default=[], metavar="FILE",
-                   help="navigation of another flight, read with the project's navigation "
-                   "settings (repeatable; default: the project's own)")
-    p.add_argument("--events", action="append", default=[], metavar="FILE",
-                   help="events file for each --navigation trajectory (sbet, trajectory-text)")
-    p.add_argument("-o", "--output", required=True, help="exterior orientation file to write")
-    p.add_argument("--format", choices=("opk", "metashape", "pix4d", "csv"), default="opk")
+                       "from the navigation and a calibration file",
+                       description="Direct georeferencing: the camera exterior orientation "
+                       "of every image of the navigation from a calibration file, with "
+                       "a-priori sigmas, and the check against the project's AT "
+                       "(docs/georef.md).")
+    p.add_argument("project", help=PROJECT_HELP + " (its navigation, CRS, frame, lever arms)")
+    p.add_argument("--calibration", metavar="CALIB.json", help="calibration file to apply "
+                   "(default: PROJECT.calibration.json beside the project)")
+    p.add_argument("--navigation", action="extend", nargs="+", default=[], metavar="FILE",
+                   help="navigation file(s) of other flights, read with the project's "
+                   "navigation settings; several after one flag or the flag repeated "
+                   "(default: the project's own navigation)")
+    p.add_argument("--events", action="extend", nargs="+", default=[], metavar="FILE",
+                   help="events file for each --navigation trajectory (sbet, trajectory-text), "
+                   "in the same order (default: none)")
+    p.add_argument("-o", "--output", required=True, metavar="EO.txt",
+                   help="exterior orientation file to write (required)")
+    p.add_argument("--format", choices=("opk", "metashape", "pix4d", "csv"), default="opk",
+                   help="layout of the output: opk (image_id X Y Z omega phi kappa), "
+                   "metashape (reference CSV with accuracies), pix4d, csv (with sigmas and "
+                   "shift) (default: opk)")
     p.add_argument("--frame", choices=("grid", "ltp"), default="grid",
-                   help="grid: the project CRS with meridian convergence (default); "
-                   "ltp: the tangent plane at the project's at.ltp_origin")
+                   help="grid: the project CRS with meridian convergence; ltp: the tangent "
+                   "plane at --ltp-origin or the project's at.ltp_origin (default: grid)")
     p.add_argument("--ltp-origin", type=finite, nargs=3, metavar=("LAT", "LON", "H"),
                    action=LtpOrigin,
-                   help="tangent-plane origin (degrees, m) instead of the project's")
+                   help="tangent-plane origin: latitude, longitude (degrees), ellipsoidal "
+                   "height (m), with --frame ltp (default: the project's at.ltp_origin)")
     p.add_argument("--apply-shifts", action="store_true",
-                   help="subtract the calibration's GNSS shifts (model all/block/strip) where "
-                   "they apply")
+                   help="subtract the calibration's GNSS shifts where they apply (shift "
+                   "model common, block, strip, or strip-drift with its drift about the "
+                   "strip's mean time) (default: off)")
     p.add_argument("--sigma-position-m", type=positive, nargs="+", metavar="S",
                    action=Counted, counts=(1, 2, 3), what="1, 2 or 3 sigmas",
-                   help="navigation position sigma: one value, plan and height, or E N U "
-                   "(default: project navigation.sigma_position_m, else 0.05 0.05 0.10)")
+                   help="a-priori sigma of the navigation positions in metres: one value, "
+                   "plan and height, or E N U (default: the project's "
+                   "navigation.sigma_position_m, else 0.05 0.05 0.10)")
     p.add_argument("--sigma-attitude-deg", type=positive, nargs="+", metavar="S",
                    action=Counted, counts=(1, 3), what="1 or 3 sigmas",
-                   help="roll, pitch, heading sigma: one value or three (default: project "
-                   "navigation.sigma_attitude_deg, else 0.005 0.005 0.008)")
+                   help="a-priori sigma of roll, pitch, heading in degrees: one value or "
+                   "three (default: the project's navigation.sigma_attitude_deg, else 0.005 "
+                   "0.005 0.008)")
     p.add_argument("--angle-unit", choices=("deg", "gon", "rad"), default="deg",
-                   help="angle unit of the opk and csv formats (Metashape, Pix4D: deg)")
-    p.add_argument("--label-suffix", default="", help="appended to every image id, e.g. .tif")
+                   help="angle unit of the opk and csv outputs; metashape and pix4d are "
+                   "always degrees (default: deg)")
+    p.add_argument("--label-suffix", default="", metavar="SUFFIX",
+                   help="appended to every image id in the output, e.g. .tif (default: none)")
     p.set_defaults(func=cmd_georef)
-    p = sub.add_parser("report", help="write the calibration report (one HTML file, A4)")
-    p.add_argument("project")
-    p.add_argument("-o", "--output", required=True, help="HTML file to write")
-    p.add_argument("--calibration", help="calibration file to report (default: calibrate the "
-                   "project now)")
+    p = sub.add_parser("report", help="write the calibration report (one HTML file, A4)",
+                       description="Write one self-contained HTML report (prints on A4) of a "
+                       "calibration: inputs, frames, boresight, strips, system calibration, "
+                       "outliers, Fig. 5 and 6, the georef check, warnings.")
+    p.add_argument("project", help=PROJECT_HELP)
+    p.add_argument("-o", "--output", required=True, metavar="REPORT.html",
+                   help="HTML file to write (required)")
+    p.add_argument("--calibration", metavar="CALIB.json", help="calibration file to report "
+                   "(default: calibrate the project now, without writing a calibration file)")
     p.set_defaults(func=cmd_report)
     p = sub.add_parser("compare", help="differences of two calibration files, with "
-                       "significance tests")
-    p.add_argument("a", help="calibration file A (the reference, e.g. last year's)")
-    p.add_argument("b", help="calibration file B")
+                       "significance tests",
+                       description="Differences B - A of the boresight (and per block), the "
+                       "lever arm and dc of two calibration files, with their combined sigma "
+                       "and a significance test.")
+    p.add_argument("a", metavar="A.json", help="calibration file A (the reference, e.g. last "
+                   "year's)")
+    p.add_argument("b", metavar="B.json", help="calibration file B")
     p.add_argument("--alpha", type=probability, default=0.01,
-                   help="two-sided level of each test (default 0.01: |d| > 2.576 sigma)")
-    p.add_argument("--k", type=positive, help="use |d| > k sigma instead of --alpha")
+                   help="two-sided level of each test (default: 0.01, |d| > 2.576 sigma)")
+    p.add_argument("--k", type=positive, help="use |d| > k sigma instead of --alpha "
+                   "(default: not used)")
     p.set_defaults(func=cmd_compare)
+    parser.subparsers = sub.choices  # name -> subparser, for errors in their own usage
     return parser
+
+
+def _parse(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """Parse; arguments a subcommand does not take are its error, with its usage."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        sub = parser.subparsers.get(getattr(args, "command", None), parser)
+        sub.error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = _parse(parser, argv)
     from .errors import Cancelled, InputError
     from .io.atomic import install_signal_cleanup
 

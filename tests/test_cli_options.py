@@ -119,3 +119,51 @@ def test_georef_refuses_options_it_would_ignore(sample_copy, tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == EXIT_INPUT and f"error: {sample_copy}: {message}" in err, err
     assert not (tmp_path / "eo.txt").exists()
+
+
+def test_every_option_of_every_command_names_its_default():
+    from dgcalib_gui.cli import build_parser
+
+    parser = build_parser()
+    assert set(parser.subparsers) == {"calibrate", "info", "events", "georef", "report",
+                                      "compare"}
+    for name, sub in parser.subparsers.items():
+        assert sub.description, name
+        for action in sub._actions:
+            if action.dest == "help":
+                continue
+            assert action.help, (name, action.dest)
+            if action.option_strings:  # an option: its default; a positional: what it is
+                assert "default" in action.help or action.required, (name, action.dest)
+
+
+def test_multi_value_options_take_several_values_and_repeat(sample_copy, tmp_path, capsys):
+    out = tmp_path / "c.json"
+    assert main(["calibrate", str(sample_copy), "-o", str(out), "--exclude-strip", "1", "2",
+                 "--exclude-strip", "3"]) == EXIT_OK
+    strips = {s["id"]: s["enabled"] for s in json.loads(out.read_text())["strips"]}
+    assert [k for k, on in strips.items() if not on] == ["1", "2", "3"]
+
+
+def test_unknown_arguments_get_the_subcommands_usage(capsys):
+    code, err = _exit(["calibrate", "P", "--bogus"], capsys)
+    assert code == EXIT_INPUT
+    assert err.startswith("usage: dgcalib calibrate") and "unrecognized arguments: --bogus" in err
+
+
+def test_version(capsys):
+    from dgcalib_gui import __version__
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0 and capsys.readouterr().out.strip() == f"dgcalib {__version__}"
+
+
+def test_top_level_help_lists_the_input_formats_of_the_table(capsys):
+    from dgcalib_gui.io import formats
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    for name in (*formats.AT_FORMATS, *formats.NAVIGATION_FORMATS):
+        assert f"  {name} " in out and formats.description(name)[:30] in out
