@@ -208,6 +208,28 @@ def test_typo_names_the_key_path_and_the_key_meant(parts, tmp_path):
                                                    "metashape-opk?"),
     ({"at": {"path": "a", "columns": {"omgea": 4}}}, "at.columns.omgea: unknown role; did you "
                                                       "mean omega?"),
+    ({"navigation": {"path": "n", "format": "trajectory-text", "events": "e",
+                     "columns": {"time": 0, "image_id": 1}}},
+     "navigation.columns.image_id: unknown role for format 'trajectory-text'; known: time, "
+     "easting, northing, height, roll, pitch, heading, latitude, longitude, x, y, z"),
+    ({"navigation": {"path": "n", "format": "trajectory-text", "events": "e",
+                     "columns": {"strip": 7}}},
+     "navigation.columns.strip: unknown role for format 'trajectory-text'; known: time, "),
+    ({"navigation": {"path": "n", "format": "trajectory-text", "events": "e",
+                     "columns": {"heding": 7}}},
+     "navigation.columns.heding: unknown role; did you mean heading?"),
+    ({"navigation": {"path": "n", "format": "sbet", "events": "e", "crs": "EPSG:4979",
+                     "columns": {"time": 0}}},
+     "navigation.columns: not used with format 'sbet' (the record layout is fixed)"),
+    ({"navigation": {"path": "n", "format": "sbet", "events": "e", "crs": "EPSG:4979",
+                     "columns": {}}},
+     "navigation.columns: not used with format 'sbet' (the record layout is fixed)"),
+    ({"navigation": {"path": "n", "columns": {"omega": 5}}},
+     "navigation.columns.omega: unknown role; known: image_id, time, easting, northing, "),
+    ({"blocks": [{"id": "A", "at": {"path": "a"},
+                  "navigation": {"path": "n", "format": "trajectory-text", "events": "e",
+                                 "columns": {"image_id": 0}}}]},
+     "blocks[0].navigation.columns.image_id: unknown role for format 'trajectory-text'"),
     ({"at": {"path": "a", "columns": {"omega": -1}}}, "at.columns.omega: expected a header "
                                                       "name or a 0-based column number, got a "
                                                       "number -1"),
@@ -251,6 +273,42 @@ def test_json_that_python_would_accept_silently(text, where, message, tmp_path):
     with pytest.raises(InputError) as err:
         Project.from_json(text, tmp_path / "p.dgcal")
     assert str(err.value) == f"{tmp_path / 'p.dgcal'}{where}: not valid JSON: {message}"
+
+
+def test_a_format_added_to_the_table_is_validated_by_being_added(monkeypatch):
+    """The project schema takes formats, their columns roles and height units from
+    io/formats.py: a new navigation format without a time column is a value of
+    navigation.format, takes its own roles only, and is in the key reference."""
+    from dgcalib_gui.io import formats
+
+    new = formats.Format(
+        "gnss-only", formats.NAVIGATION, "per-image positions and attitude, no time",
+        "dgcalib_gui.io.navigation_readers:read_navigation",
+        {formats.PROJECTED: ("image_id", "easting", "northing", "height", "roll", "pitch",
+                             "heading")}, "as text", "image_id E N h r p y")
+    monkeypatch.setitem(formats.FORMATS, new.name, new)
+    monkeypatch.setattr(formats, "NAVIGATION_FORMATS", (*formats.NAVIGATION_FORMATS, new.name))
+    monkeypatch.setattr(schema, "_SCHEMA", [])
+
+    def validate(navigation):
+        d = {"dgcalib_project": 1, "crs": "EPSG:32632", "at": {"path": "a"},
+             "navigation": {"path": "n", **navigation}}
+        Project(d, "p.dgcal").validate()
+
+    validate({"format": "gnss-only", "columns": {"image_id": 0, "easting": 1, "heading": 6}})
+    with pytest.raises(InputError) as err:
+        validate({"format": "gnss-only", "columns": {"image_id": 0, "time": 1}})
+    assert str(err.value) == ("p.dgcal: navigation.columns.time: unknown role for format "
+                              "'gnss-only'; known: image_id, easting, northing, height, roll, "
+                              "pitch, heading")
+    with pytest.raises(InputError, match="navigation.format: 'gnss' is not one of text, sbet, "
+                                         "trajectory-text, gnss-only; did you mean gnss-only"):
+        validate({"format": "gnss"})
+    assert "`gnss-only`: `image_id easting northing height roll pitch heading`" in \
+        schema.reference_markdown()
+    monkeypatch.setattr(formats, "HEIGHT_UNITS", {**formats.HEIGHT_UNITS, "dm": None})
+    monkeypatch.setattr(schema, "_SCHEMA", [])
+    validate({"height_unit": "dm"})
 
 
 def test_huge_float_literal_is_refused(tmp_path):

@@ -24,16 +24,17 @@ from ..core.geometry import FrameSettings
 from ..core.rotations import is_rotation
 from ..core.system import SystemSettings
 from ..errors import InputError
-from . import schema, strict_json
+from . import formats, schema, strict_json
 from .atomic import atomic_write_text
 from .input_files import decode_utf8, read_bytes
 
 FORMAT_VERSION = 1
 PROJECT_SUFFIX = ".dgcal"
-AT_FORMATS = schema.project_schema().keys["at"].node.keys["format"].node.values
-NAV_FORMATS = schema.NAVIGATION_FORMATS
-#: Navigation formats that are trajectories sampled in time, read with an events file.
-TRAJECTORY_FORMATS = ("sbet", "trajectory-text")
+#: Values of ``at.format`` and ``navigation.format``, and the navigation formats that
+#: are trajectories sampled in time, read with an events file: the table of formats'.
+AT_FORMATS = formats.AT_FORMATS
+NAV_FORMATS = formats.NAVIGATION_FORMATS
+TRAJECTORY_FORMATS = formats.TRAJECTORY_FORMATS
 TIME_SYSTEMS = schema.TIME_SYSTEMS
 #: The CRS of an SBET trajectory when navigation.crs is not given.
 SBET_DEFAULT_CRS = "EPSG:4979"

@@ -9,8 +9,12 @@ mean camera_m?``); every value has its type and range checked, sections included
 with the key path in the message. Free text goes into ``notes``. The value types
 are :mod:`.schema_nodes`', worded as the calibration file's.
 
-Checks that join several keys (a grid frame needs a projected CRS, a
-trajectory needs its events file, ...) are in :mod:`dgcalib_gui.io.project`.
+The formats, their ``columns`` roles and the height units are the table of
+formats' (:mod:`.formats`): a format added there is validated by being added. The
+``columns`` of an ``at`` or ``navigation`` section are checked against the roles of
+the section's declared format (``trajectory-text`` takes no ``image_id``). Other
+checks that join several keys (a grid frame needs a projected CRS, a trajectory
+needs its events file, ...) are in :mod:`dgcalib_gui.io.project`.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from . import formats
 from .schema_nodes import (
     AnyOf,
     Boolean,
@@ -36,11 +41,13 @@ from .schema_nodes import (
     Number,
     Section,
     Text,
+    unknown_role,
 )
 from .schema_nodes import nearest as nearest  # re-exported: io/project.py uses them
 from .schema_nodes import shown as shown
 
 # ---------------------------------------------------------------- the project
+
 
 def _column_spec() -> AnyOf:
     return AnyOf((Text(what="header name"), Integer(minimum=0)),
@@ -49,7 +56,6 @@ def _column_spec() -> AnyOf:
 
 IMAGE_ID = Text(what="an image id (text)")
 STRIP_ID = Text(what="a strip id (text)")
-HEIGHT_UNITS = ("m", "ft", "us-ft")
 
 
 def vector3(unit: str) -> ListOf:
@@ -67,55 +73,104 @@ class Choices:
 
     at_formats: tuple[str, ...]
     navigation_formats: tuple[str, ...]
+    trajectory_formats: tuple[str, ...]  #: navigation formats read with events
+    height_units: tuple[str, ...]
+    #: every ``columns`` key a format takes (:func:`.formats.column_roles`)
+    column_roles: Callable[[str], tuple[str, ...]]
     frames: tuple[str, ...]
     angle_units: tuple[str, ...]
     time_systems: tuple[str, ...]
     strip_modes: tuple[str, ...]
     shift_models: tuple[str, ...]
     methods: tuple[str, ...]
-    at_roles: Callable[[], tuple[str, ...]]
-    navigation_roles: Callable[[], tuple[str, ...]]
+
+
+def _roles_of(names: tuple[str, ...], column_roles: Callable[[str], tuple[str, ...]]
+              ) -> tuple[str, ...]:
+    """Every ``columns`` key of any of these formats, in table order."""
+    out: list[str] = []
+    for name in names:
+        out += [r for r in column_roles(name) if r not in out]
+    return tuple(out)
+
+
+def _roles_doc(names: tuple[str, ...], column_roles: Callable[[str], tuple[str, ...]]) -> str:
+    """``opk, pix4d: `image_id x y ...`; none with sbet``: the roles of each format."""
+    groups: dict[tuple[str, ...], list[str]] = {}
+    for name in names:
+        groups.setdefault(column_roles(name), []).append(f"`{name}`")
+    return "; ".join(f"{', '.join(n)}: `{' '.join(roles)}`" if roles else
+                     f"none with {', '.join(n)}" for roles, n in groups.items())
+
+
+def _columns_fit_format(default: str, column_roles: Callable[[str], tuple[str, ...]]
+                        ) -> Callable[[dict, str, Context], None]:
+    """The check of a section whose ``columns`` keys must be roles of its declared
+    ``format`` (``default`` when absent); the roles of every format of the section's
+    kind are checked before, with the other values (:class:`.schema_nodes.MapOf`)."""
+
+    def columns_fit_format(value: dict, path: str, ctx: Context) -> None:
+        columns = value.get("columns")
+        if columns is None:
+            return
+        fmt = value.get("format", default)
+        roles = column_roles(fmt)
+        where = f"{path}.columns" if path else "columns"
+        if not roles:
+            raise ctx.fail(f"{where}: not used with format '{fmt}' (the record layout is "
+                           "fixed)")
+        for key in columns:
+            if key not in roles:
+                raise ctx.fail(unknown_role(f"{where}.{key}", key, roles,
+                                            f"for format '{fmt}'"))
+
+    return columns_fit_format
 
 
 def build(c: Choices) -> Section:
     """The project schema for the given choices."""
+    at_roles = _roles_of(c.at_formats, c.column_roles)
+    navigation_roles = _roles_of(c.navigation_formats, c.column_roles)
+    at_format = Key(Choice(c.at_formats), "the AT file's format (docs/formats.md)", "opk")
+    navigation_format = Key(Choice(c.navigation_formats), "the navigation file's format "
+                            "(docs/formats.md)", "text")
     at = Section({
         "path": Key(Text(what="a file path", is_path=True),
                     "AT exterior orientation file, relative to the project file",
                     required=True),
-        "format": Key(Choice(c.at_formats), "the AT file's format (docs/formats.md)", "opk"),
+        "format": at_format,
         "frame": Key(Choice(c.frames), "`grid`: the projected `crs` with meridian "
                      "convergence; `ltp`: the tangent plane at `ltp_origin`", "grid"),
         "angle_unit": Key(Choice(c.angle_units), "unit of omega, phi, kappa", "deg"),
         "ltp_origin": Key(Nullable(LtpOrigin()), "origin of the tangent plane (frame `ltp`; "
                           "also `georef --frame ltp`), on the ellipsoid", None),
-        "columns": Key(Nullable(MapOf(c.at_roles, _column_spec(),
+        "columns": Key(Nullable(MapOf(lambda: at_roles, _column_spec(),
                                       "role to header name or 0-based column")),
-                       "column of each role (`image_id x y z omega phi kappa`) instead of "
-                       "the format's positions", None),
-        "height_unit": Key(Nullable(Choice(HEIGHT_UNITS)), "unit of the heights Z; null: "
+                       "column of each role of the format instead of its positions ("
+                       + _roles_doc(c.at_formats, c.column_roles) + ")", None),
+        "height_unit": Key(Nullable(Choice(c.height_units)), "unit of the heights Z; null: "
                            "the CRS's vertical unit (its horizontal unit for a 2D grid), "
                            "metres for `ltp`", None),
-    }, "object (the AT file)")
+    }, "object (the AT file)", _columns_fit_format(at_format.default, c.column_roles))
     navigation = Section({
         "path": Key(Text(what="a file path", is_path=True),
                     "GPS/IMU file (per image, or a trajectory), relative to the project "
                     "file", required=True),
-        "format": Key(Choice(c.navigation_formats), "the navigation file's format "
-                      "(docs/formats.md)", "text"),
+        "format": navigation_format,
         "crs": Key(Nullable(Text(what="a CRS such as \"EPSG:4979\"")),
                    "CRS of the navigation positions; null: `crs` (SBET: EPSG:4979)", None),
         "angle_unit": Key(Choice(c.angle_units), "unit of roll, pitch, heading (not SBET, "
                           "which is radians)", "deg"),
-        "columns": Key(Nullable(MapOf(c.navigation_roles, _column_spec(),
+        "columns": Key(Nullable(MapOf(lambda: navigation_roles, _column_spec(),
                                       "role to header name or 0-based column")),
-                       "column of each role instead of the format's positions", None),
-        "height_unit": Key(Nullable(Choice(HEIGHT_UNITS)), "unit of the heights; null: "
+                       "column of each role of the format instead of its positions ("
+                       + _roles_doc(c.navigation_formats, c.column_roles) + ")", None),
+        "height_unit": Key(Nullable(Choice(c.height_units)), "unit of the heights; null: "
                            "the CRS's vertical unit (its horizontal unit for a 2D grid)",
                            None),
         "events": Key(Nullable(Text(what="a file path", is_path=True)),
-                      "exposure events file `image_id time` (formats `sbet`, "
-                      "`trajectory-text` only)", None),
+                      "exposure events file `image_id time` (formats "
+                      + ", ".join(f"`{f}`" for f in c.trajectory_formats) + " only)", None),
         "time_offset_s": Key(Number(unit="s"), "added to every event time (trajectory "
                              "formats only)", 0.0),
         "time_system": Key(Nullable(Choice(c.time_systems)), "time scale of the trajectory "
@@ -128,7 +183,8 @@ def build(c: Choices) -> Section:
             (1, 3), "deg", "a positive number or a list of 1 or 3 (roll, pitch, heading), "
             "deg")), "a-priori sigma of roll, pitch, heading for georef; null: 0.005 "
             "0.005 0.008", None),
-    }, "object (the GPS/IMU file)")
+    }, "object (the GPS/IMU file)",
+        _columns_fit_format(navigation_format.default, c.column_roles))
     terrain = Key(Nullable(Number(minimum=-11000.0, maximum=10000.0, unit="m")),
                   "mean terrain height of the block (ellipsoidal, m), for `dc`", None)
     block = Section({
@@ -263,21 +319,18 @@ def project_schema() -> Section:
         from ..core.calibration import STRIP_MODES
         from ..core.geometry import FRAMES
         from ..core.system import SHIFT_MODELS
-        from .at_readers import AT_FORMATS, AT_ROLES
         from .units import ANGLE_UNITS
 
         _SCHEMA.append(build(Choices(
-            at_formats=AT_FORMATS, navigation_formats=NAVIGATION_FORMATS, frames=FRAMES,
-            angle_units=ANGLE_UNITS, time_systems=TIME_SYSTEMS, strip_modes=STRIP_MODES,
-            shift_models=SHIFT_MODELS, methods=METHODS, at_roles=lambda: AT_ROLES,
-            navigation_roles=lambda: NAVIGATION_ROLES)))
+            at_formats=formats.AT_FORMATS, navigation_formats=formats.NAVIGATION_FORMATS,
+            trajectory_formats=formats.TRAJECTORY_FORMATS,
+            height_units=tuple(formats.HEIGHT_UNITS), column_roles=formats.column_roles,
+            frames=FRAMES, angle_units=ANGLE_UNITS, time_systems=TIME_SYSTEMS,
+            strip_modes=STRIP_MODES, shift_models=SHIFT_MODELS, methods=METHODS)))
     return _SCHEMA[0]
 
 
-NAVIGATION_FORMATS = ("text", "sbet", "trajectory-text")
 TIME_SYSTEMS = ("gps-sow", "gps-sod", "utc-sod")
-NAVIGATION_ROLES = ("image_id", "time", "easting", "northing", "latitude", "longitude",
-                    "height", "roll", "pitch", "heading", "strip", "x", "y", "z")
 
 
 def reference_markdown() -> str:

@@ -361,10 +361,16 @@ class MapOf(Node):
         known = self.keys()
         for key, v in value.items():
             if key not in known:
-                guess = nearest(str(key), known)
-                hint = f"did you mean {guess}?" if guess else f"known: {', '.join(known)}"
-                raise ctx.fail(f"{path}.{key}: unknown role; {hint}")
+                raise ctx.fail(unknown_role(f"{path}.{key}", str(key), known))
             self.value.check(v, f"{path}.{key}", ctx)
+
+
+def unknown_role(path: str, key: str, known: tuple[str, ...], whose: str = "") -> str:
+    """``at.columns.omgea: unknown role; did you mean omega?`` (else the known roles);
+    ``whose``: what the roles are of (``for format 'trajectory-text'``)."""
+    guess = nearest(key, known)
+    hint = f"did you mean {guess}?" if guess else f"known: {', '.join(known)}"
+    return f"{path}: unknown role{' ' + whose if whose else ''}; {hint}"
 
 
 _MISSING = object()
