@@ -29,10 +29,10 @@ platform_heading - wander_angle"); a Python SBET/POS reader that quotes the
 Applanix record description for the velocity rotation above and the same
 heading rule; ESO-EPFL/limatch ``load_sbet`` (``data[:, 9] - data[:, 10]``); and
 the GPSoft INS toolbox notes on wander-azimuth mechanisations ("the actual
-heading is given by yaw-minus-wander-angle"). Checked on real data in
-``../shared/data/sbet``: in ``leeward-200hz-1s.sbet`` the course over ground
-from one second of positions is 158.46 degrees and the velocities rotated by
-the rule above give 158.38 degrees (with y taken as east instead they would
+heading is given by yaw-minus-wander-angle"). Checked on the public test SBETs
+the tests read: in ``leeward-200hz-1s.sbet`` the course over ground from one
+second of positions is 158.46 degrees and the velocities rotated by the rule
+above give 158.38 degrees (with y taken as east instead they would
 give about 200 degrees); in PDAL's ``2-points.sbet`` 172.9 and 173.1 degrees.
 
 The body axes of the SBET attitude are x forward, y right, z down, as the
