@@ -33,20 +33,21 @@ def summary_lines(result: CalibrationResult, unmatched: tuple[list, list] = ([],
     """
     b = np.degrees(result.block_angles_rad)
     s = np.degrees(result.block_sigma_rad)
+    w = max([8] + [len(st.id) + 1 for st in result.strips])  # the strip id column
     lines = [
         f"boresight ({result.method}, frame {result.frame}), degrees:",
         f"  {'':8}{'ex':>10} {'ey':>10} {'ez':>10}",
         f"  {'block':8}{_f(b[0])} {_f(b[1])} {_f(b[2])}   ({result.block_n_used} images)",
         f"  {'sigma':8}{_f(s[0])} {_f(s[1])} {_f(s[2])}",
         "",
-        f"  {'strip':8}{'on':>6} {'dir':>4} {'n':>5} {'used':>5} {'ex':>10} {'ey':>10} "
+        f"  {'strip':{w}}{'on':>6} {'dir':>4} {'n':>5} {'used':>5} {'ex':>10} {'ey':>10} "
         f"{'ez':>10} {'sx_m':>7} {'sy_m':>7} {'sz_m':>7}",
     ]
     for st in result.strips:
         a = np.degrees(st.angles_rad)
         pc = st.pc_mean_m
         lines.append(
-            f"  {st.id:8}{strip_state(st):>6} {compass(st.heading_deg):>4} "
+            f"  {st.id:{w}}{strip_state(st):>6} {compass(st.heading_deg):>4} "
             f"{st.n_images:5d} {st.n_used:5d} {_f(a[0])} {_f(a[1])} {_f(a[2])} "
             f"{_f(pc[0], 7, 3)} {_f(pc[1], 7, 3)} {_f(pc[2], 7, 3)}"
         )
@@ -57,11 +58,12 @@ def summary_lines(result: CalibrationResult, unmatched: tuple[list, list] = ([],
             + ("forced in (strips.include)" if st.forced else "left out of the block estimate")
             for st in gross[:10]) + ("; ..." if len(gross) > 10 else "")]
     if len(result.blocks) > 1:
-        lines += ["", f"  {'block':12}{'n':>5} {'used':>5} {'ex':>10} {'ey':>10} {'ez':>10}"
+        wb = max([12] + [len(b.id) + 1 for b in result.blocks])
+        lines += ["", f"  {'block':{wb}}{'n':>5} {'used':>5} {'ex':>10} {'ey':>10} {'ez':>10}"
                       f" {'sigma (ex, ey, ez)':>26}"]
         for b in result.blocks:
             a, sg = np.degrees(b.angles_rad), np.degrees(b.sigma_rad)
-            lines.append(f"  {b.id:12}{b.n_images:5d} {b.n_used:5d} {_f(a[0])} {_f(a[1])} "
+            lines.append(f"  {b.id:{wb}}{b.n_images:5d} {b.n_used:5d} {_f(a[0])} {_f(a[1])} "
                          f"{_f(a[2])}  {_f(sg[0], 8)} {_f(sg[1], 8)} {_f(sg[2], 8)}")
     if result.system is not None:
         lines += [""] + system_lines(result.system)
@@ -72,8 +74,42 @@ def summary_lines(result: CalibrationResult, unmatched: tuple[list, list] = ([],
         f"(k = {result.k:g}), {int(result.excluded.sum())} excluded; unmatched: "
         f"{len(unmatched[0])} AT only, {len(unmatched[1])} navigation only",
     ]
+    lines += outlier_lines(result)
     lines += [f"warning: {w}" for w in result.warnings]
     return lines
+
+
+#: The values of the outlier rule, their units and the factor from radians / metres.
+_RULE_VALUES = (("ex", "deg", 180.0 / math.pi), ("ey", "deg", 180.0 / math.pi),
+                ("ez", "deg", 180.0 / math.pi), ("dE", "m", 1.0), ("dN", "m", 1.0),
+                ("dU", "m", 1.0))
+
+
+def outlier_lines(result: CalibrationResult, most: int = 10) -> list[str]:
+    """The flagged images, worst first: each one's worst value, off its strip's median.
+
+    ``normalised`` is the rule's standardised residual (value minus the median of the
+    other images of its strip, over the block's robust scale), so the offset printed
+    is ``normalised * scale`` in degrees or metres.
+    """
+    flagged = np.flatnonzero(result.outlier)
+    if not flagged.size:
+        return []
+    z = np.abs(np.nan_to_num(result.normalised[flagged], nan=0.0))
+    worst_value = np.argmax(z, axis=1)
+    order = np.argsort(-z[np.arange(flagged.size), worst_value], kind="stable")[:most]
+    shown = "" if flagged.size <= most else f", the worst {most}"
+    out = [f"outliers ({flagged.size}{shown}; each image's worst value, off its strip's "
+           f"median; threshold {result.outlier_threshold:.2f} sigma):"]
+    for j in order:
+        i, v = int(flagged[j]), int(worst_value[j])
+        name, unit, factor = _RULE_VALUES[v]
+        zi = float(result.normalised[i, v])
+        offset = zi * float(result.outlier_scale[v]) * factor
+        state = "forced in" if result.included[i] else "left out"
+        out.append(f"  {result.image_id[i]} (strip {result.strip[i]}): {name} "
+                   f"{offset:+.4f} {unit} ({abs(zi):.1f} sigma), {state}")
+    return out
 
 
 def _num(x, fmt: str, width: int = 0) -> str:
@@ -102,11 +138,12 @@ def system_lines(system) -> list[str]:
         out.append(_param("dc", system.dc_mm, "mm", 4))
     if system.shifts:
         drift = system.shifts[0].drift_m_per_h is not None
-        out.append(f"  {'shift':14}{'E_m':>8} {'N_m':>8} {'U_m':>8}  {'sigma E, N, U':>24}"
+        ws = max([14] + [len(sh.id) + 1 for sh in system.shifts[:50]])
+        out.append(f"  {'shift':{ws}}{'E_m':>8} {'N_m':>8} {'U_m':>8}  {'sigma E, N, U':>24}"
                    + ("   drift E, N, U (m/h)" if drift else ""))
         for sh in system.shifts[:50]:
             v, sg = sh.value_m, sh.sigma_m
-            row = (f"  {sh.id:14}" + " ".join(_num(x, "+8.3f", 8) for x in v) + "  "
+            row = (f"  {sh.id:{ws}}" + " ".join(_num(x, "+8.3f", 8) for x in v) + "  "
                    + " ".join(_num(x, "8.3f", 8) for x in sg))
             if drift:
                 row += "   " + " ".join(_num(x, "+7.3f", 7) for x in sh.drift_m_per_h)
@@ -116,8 +153,9 @@ def system_lines(system) -> list[str]:
     for d in system.boresight_drift:
         flags = ", ".join(n for n, f in zip(("ex", "ey", "ez"), d.significant) if f) or "none"
         out.append(f"  boresight drift, block {d.block} ({_num(d.duration_h, '.2f')} h): "
-                   + ", ".join(f"{_num(v, '+.4f')} +- {_num(s, '.4f')}"
-                               for v, s in zip(d.value_deg_per_h, d.sigma_deg_per_h))
+                   + ", ".join(f"{n} {_num(v, '+.4f')} +- {_num(s, '.4f')}"
+                               for n, v, s in zip(("ex", "ey", "ez"), d.value_deg_per_h,
+                                                  d.sigma_deg_per_h))
                    + f" deg/h; significant at 1%: {flags}")
     sc = system.strip_consistency
     if sc is not None and sc.dof > 0:
