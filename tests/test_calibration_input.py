@@ -86,7 +86,8 @@ def test_everything_the_writer_writes_is_read_back(full, tmp_path):
               "system.shifts[0].drift_m_per_h", "system.boresight_drift[0].significant",
               "system.strip_consistency.p_value", "blocks[0].mean_height_above_ground_m",
               "images[0].pc_residual_m", "diagnostics[0].severity", "camera.focal_length_mm",
-              "unmatched.at_only", "outliers.scale_m", "strips[0].heading_deg"):
+              "unmatched.at_only", "outliers.scale_m", "strips[0].heading_deg",
+              "strips[0].gross", "strips[0].forced", "strips[0].off_deg"):
         assert k in keys, k
 
 

@@ -92,6 +92,10 @@ def calibration_to_dict(result: CalibrationResult, settings: CalibrationSettings
                 "sigma_deg": _deg(s.sigma_rad), "pc_mean_m": _m(s.pc_mean_m),
                 "pc_std_m": _m(s.pc_std_m), "heading_deg": _num(s.heading_deg, 3),
                 "block": s.block,
+                # far off the other strips: left out of the block estimate, or forced in
+                # by strips.include; off_deg null when unknown (no image used)
+                "gross": bool(s.gross), "forced": bool(s.forced),
+                "off_deg": _num(s.off_deg, 6),
             }
             for s in result.strips
         ],

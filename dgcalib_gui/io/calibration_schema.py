@@ -53,7 +53,9 @@ key                                value
 ``strips[]``                       ``id``, ``n_images``, ``n_used`` (required);
                                    ``enabled``, ``ex_deg``, ``ey_deg``, ``ez_deg``,
                                    ``sigma_deg``, ``pc_mean_m``, ``pc_std_m``,
-                                   ``heading_deg``, ``block``
+                                   ``heading_deg``, ``block``; ``gross`` (far off
+                                   the others: left out), ``forced`` (gross, forced
+                                   in; needs ``gross``), ``off_deg`` (0 to 180?)
 ``blocks[]``                       ``id``, ``n_images``, ``n_used`` (required);
                                    ``ex_deg``, ``ey_deg``, ``ez_deg``, ``sigma_deg``,
                                    ``terrain_height_m``,
@@ -233,6 +235,12 @@ def _determinable_has_value(value: dict, path: str, ctx: Context) -> None:
         raise ctx.fail(f"{path}.value: null, but determinable is true")
 
 
+def _forced_is_gross(value: dict, path: str, ctx: Context) -> None:
+    if value.get("forced") and not value.get("gross"):
+        raise ctx.fail(f"{path}.gross: false, but forced is true (a strip forced into the "
+                       "block estimate is a gross one)")
+
+
 def _dof_has_p(value: dict, path: str, ctx: Context) -> None:
     if value.get("dof") and value.get("p_value") is None:
         raise ctx.fail(f"{path}.p_value: null, but dof is {value['dof']}")
@@ -286,7 +294,10 @@ STRIP = Section({
     "ez_deg": _num("deg", **_ANGLE), "sigma_deg": _triple("deg", 0.0),
     "pc_mean_m": _triple("m"), "pc_std_m": _triple("m", 0.0),
     "heading_deg": _num("deg"), "block": _NONE_TEXT,
-})
+    # since gross strips are left out (older files: absent)
+    "gross": Key(Boolean()), "forced": Key(Boolean()),
+    "off_deg": _num("deg", minimum=0.0, maximum=180.0),
+}, extra=_forced_is_gross)
 BLOCK = Section({
     "id": _req(_TEXT), "n_images": _req(_COUNT), "n_used": _req(_COUNT),
     "ex_deg": _num("deg", **_ANGLE), "ey_deg": _num("deg", **_ANGLE),

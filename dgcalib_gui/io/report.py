@@ -193,7 +193,8 @@ def _strip_state(s: dict) -> str:
     if not s.get("enabled"):
         return "<b>no</b>"
     off = s.get("off_deg")
-    title = f' title="{off:.1f} deg off the other strips"' if isinstance(off, float) else ""
+    title = (f' title="{off:.1f} deg off the other strips"'
+             if isinstance(off, (int, float)) and not isinstance(off, bool) else "")
     if s.get("forced"):
         return f'<span class="bad"{title}>forced</span>'
     return f'<span class="bad"{title}>gross</span>' if s.get("gross") else "yes"
