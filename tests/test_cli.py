@@ -113,3 +113,13 @@ def test_bad_project_key_exit_2(sample_copy):
     r = run_cli("info", sample_copy)
     assert r.returncode == 2
     assert r.stderr.startswith(f"error: {sample_copy}: mounting: not a rotation")
+
+
+def test_info_of_a_trajectory_project_names_the_trajectory_as_the_navigation(capsys):
+    sbet = SAMPLES / "oeepe_sbet" / "project.dgcal"
+    assert main(["info", str(sbet)]) == 0
+    out = capsys.readouterr().out
+    nav = next(line for line in out.splitlines() if line.startswith("navigation: ")
+               and "records" not in line and "crs" not in line)
+    assert "sbet trajectory" in nav and "trajectory.sbet interpolated at the events of" in nav
+    assert nav.rstrip().endswith("events.txt (45 images, geographic)")

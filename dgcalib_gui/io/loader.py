@@ -66,10 +66,18 @@ class LoadReport:
             for bid, rep in self.blocks:
                 out += [f"block {bid}:"] + [f"  {line}" for line in rep.lines()]
             return out
+        kind = "geographic" if self.navigation_geographic else "projected"
+        traj = self.trajectory
+        if traj is None:
+            navigation = (f"navigation: {self.navigation_path} ({self.n_navigation} records, "
+                          f"{kind})")
+        else:  # the per-image navigation is the trajectory interpolated at the events
+            navigation = (f"navigation: {traj.format} trajectory {traj.path} interpolated at "
+                          f"the events of {traj.events_path} ({self.n_navigation} images, "
+                          f"{kind})")
         out = [
             f"AT: {self.at_path} ({self.n_at} images)",
-            f"navigation: {self.navigation_path} ({self.n_navigation} records, "
-            f"{'geographic' if self.navigation_geographic else 'projected'})",
+            navigation,
             f"matched: {self.n_matched} images; AT only: {len(self.at_only)}; "
             f"navigation only: {len(self.navigation_only)}",
         ]
