@@ -171,6 +171,12 @@ def compare(a: dict, b: dict, alpha: float = ALPHA, k: float | None = None) -> C
     dca = ((a.get("system") or {}).get("dc_mm") or {})
     dcb = ((b.get("system") or {}).get("dc_mm") or {})
     if dca or dcb:
+        why = []
+        for name, dc in (("A", dca), ("B", dcb)):
+            if not dc:
+                why.append(f"not estimated in {name}")
+            elif not dc.get("determinable") or dc.get("value") is None:
+                why.append(f"not determinable in {name}")
         out.rows.append(_row("dc", "mm", dca.get("value"), dca.get("sigma"), dcb.get("value"),
-                             dcb.get("sigma"), z, "not determinable in one file"))
+                             dcb.get("sigma"), z, "; ".join(why)))
     return out
