@@ -142,6 +142,7 @@ def test_screenshot_writes_a_png_of_the_right_size(tmp_path):
         [sys.executable, "-m", "dgcalib_gui.gui.app", str(SAMPLE), "--run", "--screenshot",
          str(out)], env=env, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
+    assert "propagateSizeHints" not in proc.stderr  # the offscreen plugin's noise, dropped
     assert out.stat().st_size > 10_000
     image = QImage(str(out))
     assert (image.width(), image.height()) == (1400, 900)

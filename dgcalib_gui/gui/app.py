@@ -32,6 +32,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+#: Qt messages that say nothing to a user: the offscreen platform (the screenshot
+#: runs) cannot propagate size hints, which a window never needs there.
+QUIET_QT_MESSAGES = ("This plugin does not support propagateSizeHints",)
+
+
+def _qt_message(mode, context, message: str) -> None:
+    """Qt's messages on stderr, as Qt writes them, but for :data:`QUIET_QT_MESSAGES`."""
+    if not message.startswith(QUIET_QT_MESSAGES):
+        sys.stderr.write(message + "\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.screenshot and args.project is None:
@@ -39,9 +50,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
 
-    from PySide6.QtCore import QLocale, QTimer
+    from PySide6.QtCore import QLocale, QTimer, qInstallMessageHandler
     from PySide6.QtWidgets import QApplication
 
+    qInstallMessageHandler(_qt_message)
     QLocale.setDefault(QLocale.c())
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setOrganizationName("dgcalib")
@@ -54,6 +66,9 @@ def main(argv: list[str] | None = None) -> int:
     previous_hook = sys.excepthook
     sys.excepthook = window.handle_exception
     signal.signal(signal.SIGINT, lambda *_: app.quit())
+    from ..io.atomic import install_signal_cleanup
+
+    install_signal_cleanup()  # SIGTERM, SIGINT: no half-written export left behind
     tick = QTimer()
     tick.timeout.connect(lambda: None)  # lets the interpreter run and see SIGINT
     tick.start(200)
