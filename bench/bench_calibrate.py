@@ -124,6 +124,13 @@ def ensure_block(n: int, cache: Path, seed: int = SEED, log=print, prefix: str =
     return project
 
 
+#: The speed-only code paths and the variables that turn each off in the children
+#: (``--plain``): the bulk text tokenizer (plain path: ``np.loadtxt``) and the
+#: column-wise JSON writer of the calibration file (plain path: ``json.dumps`` per image).
+PLAIN_SWITCHES = {"readers": "DGCALIB_PLAIN_READERS", "json": "DGCALIB_PLAIN_JSON"}
+PLAIN_ENV: dict[str, str] = {}
+
+
 def child_env(cache: Path) -> dict[str, str]:
     """The environment of the timed children: this checkout first on the path, and
     bytecode cached as an installed program has it.
@@ -138,6 +145,7 @@ def child_env(cache: Path) -> dict[str, str]:
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     env["PYTHONPYCACHEPREFIX"] = str(cache / "pycache")
+    env.update(PLAIN_ENV)
     return env
 
 
@@ -262,7 +270,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-gui", action="store_true", help="leave out the GUI row")
     ap.add_argument("--gui-timeout", type=float, default=600.0,
                     help="seconds before bench_gui.py is stopped (default 600)")
+    ap.add_argument("--plain", nargs="+", choices=sorted(PLAIN_SWITCHES), default=[],
+                    help="run the children with these speed-only paths turned off (the plain "
+                    "paths they replace), to measure what each gains end to end")
     a = ap.parse_args(argv)
+    PLAIN_ENV.update({PLAIN_SWITCHES[p]: "1" for p in a.plain})
     cache = a.cache or default_cache()
 
     def log(msg: str) -> None:
@@ -277,7 +289,8 @@ def main(argv: list[str] | None = None) -> int:
     if not a.no_gui:
         rows.extend(bench_gui_rows(cache, a.gui_timeout, log=log))
     print(f"# dgcalib benchmark, {time.strftime('%Y-%m-%d')}, Python "
-          f"{sys.version.split()[0]}, {os.cpu_count()} CPUs")
+          f"{sys.version.split()[0]}, {os.cpu_count()} CPUs"
+          + (f"; plain paths: {', '.join(a.plain)}" if a.plain else ""))
     print(format_table(rows))
     return 0
 

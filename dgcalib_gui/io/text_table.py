@@ -357,7 +357,9 @@ def _comment_header(
 # results and the messages are always those of the general path.
 
 #: Switch for the tests (which compare both paths): False reads every file the general way.
-BULK = True
+#: ``DGCALIB_PLAIN_READERS=1`` starts with it off (``bench_calibrate.py --plain`` measures
+#: what the bulk path gains end to end).
+BULK = os.environ.get("DGCALIB_PLAIN_READERS", "") != "1"
 
 _PAD = 16  # blank bytes before and after a file's bytes in _Bulk.u
 _CAST_WIDTH = 64  # longest number (with an exponent, or long) converted in bulk
