@@ -351,6 +351,11 @@ def _dump(value: Any, level: int, indent: int) -> str:
     return _leaf(value)
 
 
+#: ``DGCALIB_PLAIN_JSON=1``: the images written by ``json.dumps`` of each record's dict
+#: (the same bytes, slower), for ``bench_calibrate.py --plain json``.
+PLAIN_JSON = os.environ.get("DGCALIB_PLAIN_JSON", "") == "1"
+
+
 def _json_chunks(content: dict, indent: int = 1) -> Iterator[bytes]:
     """The calibration file as UTF-8 blocks (see :func:`_dump` for the layout); an
     :class:`ImageRecords` value of ``"images"`` is written column-wise, one image a
@@ -358,6 +363,9 @@ def _json_chunks(content: dict, indent: int = 1) -> Iterator[bytes]:
     images = content.get("images")
     if not isinstance(images, ImageRecords):
         yield (_dump(content, 0, indent) + "\n").encode("utf-8")
+        return
+    if PLAIN_JSON:  # the plain path: json.dumps of each image's dict
+        yield (_dump({**content, "images": images.to_list()}, 0, indent) + "\n").encode()
         return
     keys = list(content)
     pad = " " * indent
