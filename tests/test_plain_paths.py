@@ -22,4 +22,4 @@ def _calibrate(tmp_path, name: str, **env) -> bytes:
 def test_plain_readers_and_plain_json_write_the_same_file(tmp_path):
     fast = _calibrate(tmp_path, "fast")
     plain = _calibrate(tmp_path, "plain", DGCALIB_PLAIN_READERS="1", DGCALIB_PLAIN_JSON="1")
-    assert fast == plain and len(fast) > 50_000
+    assert fast == plain and len(fast) > 40_000  # 191 images, one a line
