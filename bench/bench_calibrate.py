@@ -110,7 +110,7 @@ def ensure_block(n: int, cache: Path, seed: int = SEED, log=print, prefix: str =
     project = folder / "project.dgcal"
     if (folder / "complete").is_file() and project.is_file():
         return project
-    from dgcalib_gui.simulate import simulate_n_images, write_at_file, write_nav_file
+    from dgcalib_gui.simulation.block import simulate_n_images, write_at_file, write_nav_file
 
     folder.mkdir(parents=True, exist_ok=True)
     t = time.perf_counter()

@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from dgcalib_gui.simulate_trajectory import (  # noqa: E402
+from dgcalib_gui.simulation.trajectory import (  # noqa: E402
     write_events_file,
     write_synthetic_sbet,
 )

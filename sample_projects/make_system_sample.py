@@ -23,8 +23,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import make_samples as ms  # noqa: E402
 
-from dgcalib_gui.simulate import simulate, write_at_file, write_nav_file  # noqa: E402
-from dgcalib_gui.simulate_system import apply_system_effects  # noqa: E402
+from dgcalib_gui.simulation.block import simulate, write_at_file, write_nav_file  # noqa: E402
+from dgcalib_gui.simulation.system_effects import apply_system_effects  # noqa: E402
 
 NAME = "oeepe_c1_two_heights"
 BORESIGHT_DEG = (0.092727, -0.008713, 0.059715)

@@ -1,7 +1,7 @@
 """Plausibility diagnostics (issue 12, item 3): each case from simulated truth.
 
 Every case of the issue that the diagnostics own is built here from a
-simulation (``dgcalib_gui.simulate``) with the mistake made the way a reader
+simulation (``dgcalib_gui.simulation.block``) with the mistake made the way a reader
 would make it (columns swapped, angles in another unit, a strip's heading
 turned, events off the trajectory time, ...). Each ends either in one
 :class:`ImplausibleInput` naming the key to set, or in the correct result with
@@ -33,7 +33,7 @@ from dgcalib_gui.core.strips import (
 )
 from dgcalib_gui.io.loader import load_project_data
 from dgcalib_gui.io.project import Project
-from dgcalib_gui.simulate import SimConfig, nav_positions, simulate, write_at_file
+from dgcalib_gui.simulation.block import SimConfig, nav_positions, simulate, write_at_file
 
 #: 7 strips E-W, 2 cross strips N-S, the paper's company-1 boresight, noise, GNSS
 #: shifts per strip, three gross errors
@@ -223,7 +223,7 @@ def test_a_constant_shift_is_a_warning_with_the_causes_not_a_time_offset(sim):
 
 def _trajectory_case(tmp_path, offset_s: float, speed_m_s: float = 30.0):
     from dgcalib_gui.io.sbet import write_sbet
-    from dgcalib_gui.simulate_trajectory import (
+    from dgcalib_gui.simulation.trajectory import (
         short_block,
         simulate_trajectory,
         write_events_file,

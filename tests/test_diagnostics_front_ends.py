@@ -19,7 +19,7 @@ from dgcalib_gui.io.loader import load_project_data
 from dgcalib_gui.io.project import Project
 from dgcalib_gui.io.report import report_html
 from dgcalib_gui.io.summary import summary_lines
-from dgcalib_gui.simulate import SimConfig, simulate, write_at_file, write_nav_file
+from dgcalib_gui.simulation.block import SimConfig, simulate, write_at_file, write_nav_file
 
 C1 = SimConfig(n_gross=3, seed=7)
 

@@ -28,7 +28,7 @@ from dgcalib_gui.io.eo_export import (
     write_eo,
 )
 from dgcalib_gui.io.project import Project
-from dgcalib_gui.simulate import SimConfig, simulate, write_at_file, write_nav_file
+from dgcalib_gui.simulation.block import SimConfig, simulate, write_at_file, write_nav_file
 
 CFG = SimConfig(n_gross=0, seed=4)
 

@@ -23,7 +23,7 @@ from dgcalib_gui.io.calibration_file import calibration_to_dict
 from dgcalib_gui.io.eo_export import calibration_for_project, check_project, georef_project
 from dgcalib_gui.io.loader import load_project_data
 from dgcalib_gui.io.project import Project
-from dgcalib_gui.simulate import SimConfig, simulate, write_at_file, write_nav_file
+from dgcalib_gui.simulation.block import SimConfig, simulate, write_at_file, write_nav_file
 
 LEVER_CAM = (0.05, -0.02, 0.25)
 LEVER_GNSS = (-0.30, 0.10, -1.80)      # the camera 2.05 m below the antenna (body z down)

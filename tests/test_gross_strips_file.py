@@ -19,7 +19,7 @@ from dgcalib_gui.cli import main
 from dgcalib_gui.errors import InputError
 from dgcalib_gui.io.calibration_file import read_calibration
 from dgcalib_gui.io.calibration_schema import validate_calibration
-from dgcalib_gui.simulate import SimConfig, simulate, write_at_file, write_nav_file
+from dgcalib_gui.simulation.block import SimConfig, simulate, write_at_file, write_nav_file
 
 CFG = SimConfig(seed=7)
 REVERSED = 3  # the strip whose heading is turned by 180 deg

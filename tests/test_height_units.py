@@ -22,7 +22,7 @@ from dgcalib_gui.errors import InputError
 from dgcalib_gui.io.loader import load_project_data
 from dgcalib_gui.io.project import Project
 from dgcalib_gui.io.trajectory import read_trajectory
-from dgcalib_gui.simulate import SimConfig, nav_positions, simulate
+from dgcalib_gui.simulation.block import SimConfig, nav_positions, simulate
 
 CRS_M, CRS_FT = "EPSG:32118", "EPSG:2263"
 US_FT = 1200.0 / 3937.0

@@ -30,7 +30,7 @@ from dgcalib_gui.io.calibration_file import (
     write_calibration,
 )
 from dgcalib_gui.io.eo_export import EO_FORMATS, eo_text
-from dgcalib_gui.simulate import SimConfig, simulate, write_at_file, write_nav_file
+from dgcalib_gui.simulation.block import SimConfig, simulate, write_at_file, write_nav_file
 
 NONFINITE = re.compile(rb"(?i)(?<![a-z])(nan|inf|infinity)(?![a-z])")
 CFG = SimConfig(n_strips=3, images_per_strip=6, n_cross_strips=0, n_gross=0, seed=8)

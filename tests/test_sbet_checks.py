@@ -23,7 +23,7 @@ from dgcalib_gui.io.sbet import (
     write_sbet,
 )
 from dgcalib_gui.io.trajectory import load_trajectory_navigation, read_sbet_trajectory
-from dgcalib_gui.simulate_trajectory import synthetic_sbet_records, write_events_file
+from dgcalib_gui.simulation.trajectory import synthetic_sbet_records, write_events_file
 
 RATE = 50.0
 N = 3000  # 60 s

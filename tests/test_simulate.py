@@ -1,6 +1,6 @@
 """The simulator's forward model, its files and the sample projects.
 
-The rotation chain is rebuilt here independently of ``dgcalib_gui.simulate``
+The rotation chain is rebuilt here independently of ``dgcalib_gui.simulation.block``
 (from ``docs/method.md``): grid ``R_b^grid = Rz(gamma) NED_TO_ENU R_b^n``, tangent
 plane ``R_b^l0 = R_e^l0 R_li^e NED_TO_ENU R_b^n``, and files are parsed with numpy.
 """
@@ -25,7 +25,7 @@ from dgcalib_gui.core.frames import (
     enu_to_ecef_matrix,
 )
 from dgcalib_gui.core.rotations import log_so3, rot_x, rot_y, rot_z, xyz_to_matrix
-from dgcalib_gui.simulate import (
+from dgcalib_gui.simulation.block import (
     SimConfig,
     nav_positions,
     simulate,
@@ -201,10 +201,11 @@ def test_benchmark_block_has_exactly_n_images():
 
 
 def test_simulator_imports_no_estimator_and_no_qt():
-    code = ("import sys, dgcalib_gui.simulate as s; s.simulate(s.SimConfig(n_strips=2));"
+    code = ("import sys, dgcalib_gui.simulation.block as s; s.simulate(s.SimConfig(n_strips=2));"
             "bad = [m for m in sys.modules if m.startswith(('PySide6', 'pyqtgraph'))"
-            " or m.startswith('dgcalib_gui') and m not in ('dgcalib_gui', 'dgcalib_gui.simulate',"
-            " 'dgcalib_gui.core', 'dgcalib_gui.core.frames', 'dgcalib_gui.core.rotations')];"
+            " or m.startswith('dgcalib_gui') and m not in ('dgcalib_gui', 'dgcalib_gui.simulation',"
+            " 'dgcalib_gui.simulation.block', 'dgcalib_gui.core', 'dgcalib_gui.core.frames',"
+            " 'dgcalib_gui.core.rotations')];"
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr

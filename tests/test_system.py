@@ -16,8 +16,8 @@ from dgcalib_gui.core.system import SystemSettings
 from dgcalib_gui.io.calibration_file import calibration_to_dict
 from dgcalib_gui.io.loader import load_project_data
 from dgcalib_gui.io.project import Project
-from dgcalib_gui.simulate import SimConfig, simulate
-from dgcalib_gui.simulate_system import apply_system_effects, strip_index
+from dgcalib_gui.simulation.block import SimConfig, simulate
+from dgcalib_gui.simulation.system_effects import apply_system_effects, strip_index
 
 TWO = SAMPLES / "oeepe_c1_two_heights" / "project.dgcal"
 C1 = dict(scale=5000.0, n_strips=7, images_per_strip=14, n_cross_strips=2,

@@ -40,8 +40,8 @@ from dgcalib_gui.io.trajectory import (
     load_trajectory_navigation,
     time_warnings,
 )
-from dgcalib_gui.simulate import write_at_file, write_nav_file
-from dgcalib_gui.simulate_trajectory import (
+from dgcalib_gui.simulation.block import write_at_file, write_nav_file
+from dgcalib_gui.simulation.trajectory import (
     simulate_trajectory,
     synthetic_sbet_records,
     write_events_file,

@@ -1,6 +1,6 @@
-"""Seeded trajectory + exposure-events simulator, built on :mod:`dgcalib_gui.simulate`.
+"""Seeded trajectory + exposure-events simulator, built on :mod:`dgcalib_gui.simulation.block`.
 
-:func:`simulate_trajectory` runs :func:`dgcalib_gui.simulate.simulate` for a block
+:func:`simulate_trajectory` runs :func:`dgcalib_gui.simulation.block.simulate` for a block
 and then flies a continuous trajectory through its per-image navigation: at each
 image time the trajectory is exactly the image's navigation record (antenna
 position with GNSS shift and noise, IMU attitude with noise), so a trajectory
@@ -28,10 +28,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .core.frames import NED_TO_ENU, WGS84, ecef_to_geodetic, enu_to_ecef_matrix
-from .core.interpolation import hermite
-from .io.sbet import SBET_DTYPE, ned_to_wander_velocity, platform_heading, write_sbet
-from .simulate import SimConfig, Simulation, simulate
+from ..core.frames import NED_TO_ENU, WGS84, ecef_to_geodetic, enu_to_ecef_matrix
+from ..core.interpolation import hermite
+from ..io.sbet import SBET_DTYPE, ned_to_wander_velocity, platform_heading, write_sbet
+from .block import SimConfig, Simulation, simulate
 
 #: A short block (1:2000, 4 strips of 9 images + 1 cross strip, 15 s turns): about
 #: 2.9 minutes of trajectory, 4.7 MB of SBET at 200 Hz.

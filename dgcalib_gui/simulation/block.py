@@ -27,7 +27,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .core.frames import (
+from ..core.frames import (
     NED_TO_ENU,
     Ellipsoid,
     GridFrame,
@@ -37,7 +37,7 @@ from .core.frames import (
     geodetic_to_ecef,
     parse_crs,
 )
-from .core.rotations import (
+from ..core.rotations import (
     exp_so3,
     matrix_to_opk,
     matrix_to_rph,

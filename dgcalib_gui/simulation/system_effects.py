@@ -1,6 +1,6 @@
 """System-calibration effects on top of a simulated block (forward model only).
 
-:func:`apply_system_effects` changes a :class:`~dgcalib_gui.simulate.Simulation`
+:func:`apply_system_effects` changes a :class:`~dgcalib_gui.simulation.block.Simulation`
 as the errors of issue 5 would:
 
 - one GNSS shift for all strips instead of a shift per strip
@@ -19,9 +19,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from .core.frames import GridFrame, TangentPlane, enu_to_ecef_matrix, geodetic_to_ecef
-from .core.rotations import matrix_to_opk, opk_to_matrix, xyz_to_matrix
-from .simulate import Simulation, _ecef_to_at
+from ..core.frames import GridFrame, TangentPlane, enu_to_ecef_matrix, geodetic_to_ecef
+from ..core.rotations import matrix_to_opk, opk_to_matrix, xyz_to_matrix
+from .block import Simulation, _ecef_to_at
 
 
 def strip_index(sim: Simulation) -> np.ndarray:
