@@ -142,7 +142,7 @@ def test_wrong_type_names_the_key_path(parts, tmp_path):
         _load(d, tmp_path)
     message = str(err.value)
     assert f": {_text(parts)}: " in message, message
-    assert any(w in message for w in ("expected ", "is not one of", "not a format version"))
+    assert any(w in message for w in ("expected ", "is not one of"))
     assert "\n" not in message
 
 
@@ -244,8 +244,10 @@ def test_typo_names_the_key_path_and_the_key_meant(parts, tmp_path):
     ({"k": 4}, "k: unknown key here; did you mean outliers.k?"),
     ({"focal_length_mm": 120}, "focal_length_mm: unknown key here; did you mean "
                                "camera.focal_length_mm?"),
-    ({"dgcalib_project": "1"}, "dgcalib_project: '1' is not a format version"),
-    ({"dgcalib_project": 0}, "dgcalib_project: 0 is not a format version"),
+    ({"dgcalib_project": "1"}, "dgcalib_project: expected the format version, an integer >= 1, "
+                               "got text '1'"),
+    ({"dgcalib_project": 0}, "dgcalib_project: expected the format version, an integer >= 1, "
+                             "got a number 0"),
     ({"blocks": [{"id": "A", "at": {"path": "a"}, "navigation": {"path": "n"}}]},
      "at: not used when blocks is given"),
 ])

@@ -27,6 +27,7 @@ from ..errors import InputError
 from . import formats, schema, strict_json
 from .atomic import atomic_write_text
 from .input_files import decode_utf8, read_bytes
+from .schema_nodes import got
 
 FORMAT_VERSION = 1
 PROJECT_SUFFIX = ".dgcal"
@@ -212,8 +213,8 @@ class Project:
                 raise self._fail(f"{typo}: unknown key; did you mean dgcalib_project?")
             raise self._fail("not a dgcalib project: key 'dgcalib_project' is missing")
         if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-            raise self._fail(f"dgcalib_project: {schema.shown(version)} is not a format "
-                             "version (an integer, 1)")
+            raise self._fail(f"dgcalib_project: expected the format version, an integer >= 1, "
+                             f"got {got(version)}")
         if version > FORMAT_VERSION:
             raise self._fail(f"project format version {version} is newer than this "
                              f"software reads (up to {FORMAT_VERSION}); update dgcalib")
@@ -336,11 +337,9 @@ class Project:
                 raise self._fail(f"{pre}navigation.crs: an SBET gives latitude and longitude; "
                                  f"use a geographic CRS such as {SBET_DEFAULT_CRS}, not "
                                  f"{nav['crs']}")
-            for key, why in (("columns", "the record layout is fixed"),
-                             ("angle_unit", "its angles are radians")):
-                if raw.get(key) is not None:
-                    raise self._fail(f"{pre}navigation.{key}: not used with format 'sbet' "
-                                     f"({why})")
+            if raw.get("angle_unit") is not None:  # (columns: the schema refuses them)
+                raise self._fail(f"{pre}navigation.angle_unit: not used with format 'sbet' "
+                                 "(its angles are radians)")
 
     def _crs(self, text: Any, key: str):
         if not isinstance(text, str):
