@@ -233,6 +233,69 @@ def _time_diagnostic(ctx: RunContext, b: int, fit: TimeOffsetFit, h_now: float,
     return Diagnostic("time-offset", message, check, severity)
 
 
+#: Whole time offsets tried by moving the events along a trajectory, in order of
+#: preference: the GPS-UTC leap seconds, whole hours (time zones), whole days
+#: (seconds of the week against seconds of the day).
+MOVED_TIMES_S = np.array([s * v for v in [float(x) for x in sorted(LEAP_SECONDS, reverse=True)]
+                          + [3600.0 * h for h in range(1, 15)]
+                          + [86400.0 * d for d in range(1, 7)] for s in (1.0, -1.0)])
+#: At most this many images are moved per try (the check is a median).
+MOVED_SAMPLE = 512
+
+
+def _moved_times(ctx: RunContext, b: int, rows: np.ndarray, h_now: float):
+    """A whole time offset that brings the trajectory onto the AT, as a diagnostic.
+
+    Only for navigation interpolated from a trajectory (``Observations.renavigate``):
+    the events are moved by each of :data:`MOVED_TIMES_S` and the trajectory taken
+    there; an offset is named when the positions then agree to a GNSS error and
+    :data:`DECISIVE_RATIO` times better. The along-track fit (:func:`fit_time_offset`)
+    cannot see offsets longer than a strip; this can.
+    """
+    renavigate = ctx.obs.renavigate
+    if renavigate is None or ctx.block_inputs(b).nav_format not in EVENT_FORMATS:
+        return None
+    take = rows if rows.size <= MOVED_SAMPLE else rows[np.linspace(
+        0, rows.size - 1, MOVED_SAMPLE).astype(np.intp)]
+    geo = ctx.geometry
+    chain = FrameChain.of(ctx.frame)
+    llh = ctx.obs.nav_llh[take]
+    p_nav = geodetic_to_ecef(llh[:, 0], llh[:, 1], llh[:, 2], chain.ell)
+    lever_enu = np.einsum("nji,nj->ni", geo.R_enu_e[take], geo.pc_nav_ecef_m[take] - p_nav)
+    best = None
+    for shift in MOVED_TIMES_S:
+        moved = renavigate(float(shift), take)
+        ok = np.isfinite(moved).all(axis=1)
+        if ok.sum() < max(3, take.size // 2):  # most images must still be on the trajectory
+            continue
+        m = moved[ok]
+        p = geodetic_to_ecef(m[:, 0], m[:, 1], m[:, 2], chain.ell) + np.einsum(
+            "nij,nj->ni", enu_to_ecef_matrix(m[:, 0], m[:, 1]), lever_enu[ok])
+        after = _horizontal_median(p - geo.pc_at_ecef_m[take][ok], m[:, 0], m[:, 1])
+        if best is None or after < best[1]:
+            best = (float(shift), after)
+    if best is None or best[1] > POSITIONS_HORIZONTAL_M or best[1] * DECISIVE_RATIO > h_now:
+        return None
+    shift, after = best
+    bi = ctx.block_inputs(b)
+    a = abs(shift)
+    if a in LEAP_SECONDS:
+        what = f"{a:g} s are the GPS-UTC leap seconds (18 since 2017)"
+    elif a % 86400.0 == 0:
+        what = f"{a / 86400:g} day(s): seconds of the week against seconds of the day?"
+    else:
+        what = f"{a / 3600:g} hour(s): a time zone?"
+    key = ctx.key(b, "navigation.time_offset_s")
+    return Diagnostic(
+        "time-offset",
+        f"{ctx.where(b)}AT and navigation projection centres are {m_text(h_now)} apart "
+        f"(horizontal median); with the events moved by {shift:+g} s along the trajectory "
+        f"they agree to {m_text(after)}: the event times are off by {a:g} s ({what})",
+        f"{key}: set it to {bi.time_offset_s + shift:.6g} (now {bi.time_offset_s:g}), or the "
+        f"time system of the events and the trajectory "
+        f"({ctx.key(b, 'navigation.time_system')})", ERROR)
+
+
 def _feet_hypotheses(ctx: RunContext, b: int, rows: np.ndarray, dU: np.ndarray):
     """(what, vertical median after, check) with one file's heights rescaled by the foot."""
     h_nav = ctx.obs.nav_llh[rows, 2]
@@ -274,6 +337,9 @@ def _block_positions(ctx: RunContext, b: int, rows: np.ndarray) -> list[Diagnost
             if fit.after_m * 4.0 <= h_now:
                 notes.append(f"a time offset of about {fit.dt_s:+.1f} s explains part of it "
                              f"({m_text(fit.after_m)} left)")
+        moved = _moved_times(ctx, b, rows, h_now)
+        if moved is not None:
+            raise ImplausibleInput(moved)
     if abs(v_now) > POSITIONS_VERTICAL_M:
         for what, after, check in _feet_hypotheses(ctx, b, rows, r[:, 2]):
             if abs(after) <= POSITIONS_VERTICAL_M and abs(after) * DECISIVE_RATIO <= abs(v_now):

@@ -17,6 +17,7 @@ two, where the frames differ by less than 1e-6 degrees.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,6 +61,12 @@ class Observations:
         Strip labels read from the navigation file (``strips.mode = "column"``).
     block : (N,) ndarray of str, optional
         Block id of each image (projects of several blocks); None for one block.
+    renavigate : callable, optional
+        ``renavigate(shift_s, rows) -> (len(rows), 3)``: the navigation positions of
+        the images ``rows`` (latitude, longitude in radians, height in metres, as
+        ``nav_llh``) with their exposure times moved by ``shift_s``, NaN where the
+        trajectory does not reach; only for navigation interpolated from a trajectory
+        (the diagnostics try whole time offsets with it).
     """
 
     image_id: np.ndarray
@@ -70,17 +77,25 @@ class Observations:
     nav_rph_rad: np.ndarray
     strip_column: np.ndarray | None = None
     block: np.ndarray | None = None
+    renavigate: Callable[[float, np.ndarray], np.ndarray] | None = None
 
     def __len__(self) -> int:
         return int(self.image_id.shape[0])
 
     def take(self, index: np.ndarray) -> Observations:
         """A subset (boolean mask or integer index)."""
+        renavigate = None
+        if self.renavigate is not None:
+            rows_of = np.arange(len(self))[index]
+            parent = self.renavigate
+
+            def renavigate(shift_s: float, rows: np.ndarray) -> np.ndarray:
+                return parent(shift_s, rows_of[rows])
         return Observations(
             self.image_id[index], self.time_s[index], self.at_xyz_m[index],
             self.at_opk_rad[index], self.nav_llh[index], self.nav_rph_rad[index],
             None if self.strip_column is None else self.strip_column[index],
-            None if self.block is None else self.block[index],
+            None if self.block is None else self.block[index], renavigate,
         )
 
     @staticmethod
@@ -95,11 +110,22 @@ class Observations:
             return np.concatenate([getattr(p, name) for p in parts])
 
         columns = [p.strip_column for p in parts]
+        starts = np.cumsum([0] + [len(p) for p in parts])
+        renavigate = None
+        if any(p.renavigate is not None for p in parts):
+
+            def renavigate(shift_s: float, rows: np.ndarray) -> np.ndarray:
+                out = np.full((len(rows), 3), np.nan)
+                for p, a, b in zip(parts, starts[:-1], starts[1:]):
+                    mine = (rows >= a) & (rows < b)
+                    if p.renavigate is not None and mine.any():
+                        out[mine] = p.renavigate(shift_s, rows[mine] - a)
+                return out
         return Observations(
             cat("image_id"), cat("time_s"), cat("at_xyz_m"), cat("at_opk_rad"), cat("nav_llh"),
             cat("nav_rph_rad"),
             None if any(c is None for c in columns) else np.concatenate(columns),
-            np.concatenate([np.full(len(p), b) for p, b in zip(parts, block_ids)]),
+            np.concatenate([np.full(len(p), b) for p, b in zip(parts, block_ids)]), renavigate,
         )
 
 

@@ -290,6 +290,7 @@ def _load_block(project: Project, block: Block):
         nav_llh=llh,
         nav_rph_rad=nav.rph_rad[inav],
         strip_column=None if nav.strip is None else nav.strip[inav],
+        renavigate=_renavigate(nav, inav, block.navigation["crs"], project.crs),
     )
     finite_t = obs.time_s[np.isfinite(obs.time_s)]
     heights = []
@@ -319,6 +320,19 @@ def _check_projected(nav: NavigationRecords, inav: np.ndarray, llh: np.ndarray,
     raise InputError(nav.path, f"{names} {a:.6g}, {b:.6g} is no position of {crs_text} "
                      "(the transformation gives no latitude and longitude); check the CRS and "
                      "the column order", line=int(nav.line[inav[j]]))
+
+
+def _renavigate(nav: NavigationRecords, inav: np.ndarray, nav_crs: str, project_crs: str):
+    """``Observations.renavigate`` of a trajectory's records (None for per-image files):
+    the positions at moved times, on the project's datum as ``nav_llh``."""
+    moved_positions = getattr(nav, "renavigate", None)
+    if moved_positions is None:
+        return None
+
+    def renavigate(shift_s: float, rows: np.ndarray) -> np.ndarray:
+        return navigation_to_geodetic(moved_positions(shift_s, inav[rows]), nav_crs,
+                                      project_crs)
+    return renavigate
 
 
 def load_project_data(project: Project) -> ProjectData:

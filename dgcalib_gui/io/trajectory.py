@@ -32,7 +32,7 @@ Events before the start, after the end, or between two samples more than
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -497,6 +497,10 @@ class TrajectoryNavigationRecords(NavigationRecords):
     """:class:`NavigationRecords` interpolated at events, with the trajectory facts."""
 
     facts: TrajectoryFacts | None = field(default=None)
+    #: ``renavigate(shift_s, index)``: the positions of the records ``index`` at their
+    #: event times moved by ``shift_s`` (NaN outside the trajectory); see
+    #: :attr:`dgcalib_gui.core.geometry.Observations.renavigate`.
+    renavigate: Callable[[float, np.ndarray], np.ndarray] | None = field(default=None)
 
 
 def read_trajectory(
@@ -636,15 +640,27 @@ def load_trajectory_navigation(
         left_out_time_s=t[out],
         left_out_status=res.status[out],
     )
+    t_ok = t[ok]
+
+    def renavigate(shift_s: float, index: np.ndarray) -> np.ndarray:
+        try:
+            moved = interpolate_at(traj, t_ok[index] + shift_s, gap, ellipsoid)
+        except InputError:  # a bad record near a moved time: no position there
+            return np.full((len(index), 3), np.nan)
+        position = moved.position.copy()
+        position[moved.status != INSIDE] = np.nan
+        return position
+
     return TrajectoryNavigationRecords(
         path=events.path,
         image_id=events.image_id[ok],
         line=events.line[ok],
-        time_s=t[ok],
+        time_s=t_ok,
         position=res.position[ok],
         geographic=traj.geographic,
         rph_rad=res.rph_rad[ok],
         strip=None if events.strip is None else events.strip[ok],
         warnings=warnings,
         facts=facts,
+        renavigate=renavigate,
     )
