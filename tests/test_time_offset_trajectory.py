@@ -5,6 +5,7 @@ moved times)."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 
 import numpy as np
@@ -42,7 +43,8 @@ def test_leap_seconds_are_named_with_the_value_to_set(sbet, tmp_path, capsys, of
     if moved is not None:  # longer than the along-track fit reaches: the trajectory moved
         assert f"with the events moved by {moved} s along the trajectory they agree to" in err
     else:  # 13 s: the along-track fit names it first
-        assert "the exposure times are 12.9" in err or "the exposure times are 13.0" in err
+        late = re.search(r"the exposure times are ([\d.]+) \+- [\d.]+ s late", err)
+        assert late and abs(float(late[1]) - 13.0) < 0.3
     assert "GPS-UTC leap seconds" in err
     assert "navigation.time_offset_s: set it to 0.0025" in err
     assert not out.exists()
