@@ -99,3 +99,23 @@ def window(qtbot, errors):
     qtbot.waitExposed(w)
     yield w
     w.runner.abandon()
+
+
+@pytest.fixture(autouse=True)
+def _garbage_collected_in_the_main_thread():
+    """No automatic garbage collection during a test; each test's garbage is collected
+    in the main thread when it ends (as the application does: gui/app.py).
+
+    Left to Python's cyclic collector, a window of an earlier test may be collected in
+    a calibration worker thread; PySide6 then defers its deletion to the main thread,
+    where it can run inside another widget's destruction and deadlock on Qt's
+    connection lock (seen with PySide6 6.12: test_toggle_image_from_tree hung).
+    """
+    import gc
+
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.collect()
+        gc.enable()

@@ -60,8 +60,14 @@ def main(argv: list[str] | None = None) -> int:
     app.setApplicationName("dgcalib-gui")
     app.setApplicationDisplayName("dgcalib")
 
+    from pyqtgraph.util.garbage_collector import GarbageCollector
+
     from .main_window import MainWindow
 
+    # Python's garbage collected in the GUI thread only, on a timer: a widget collected
+    # in a worker thread has its deletion deferred to the GUI thread by PySide6, which
+    # can deadlock inside another widget's destruction.
+    collector = GarbageCollector(interval=1.0)  # noqa: F841 - kept for the loop's life
     window = MainWindow(remember_layout=not args.screenshot)
     previous_hook = sys.excepthook
     sys.excepthook = window.handle_exception
