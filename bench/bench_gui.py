@@ -126,9 +126,9 @@ def measure(project: Path, toggles: int = 3) -> dict:
     except ImportError:
         recovery = None
     results: list = []
-    from pyqtgraph.util.garbage_collector import GarbageCollector
+    from dgcalib_gui.gui.app import garbage_collected_in_gui_thread
 
-    collector = GarbageCollector(interval=1.0)  # noqa: F841 - as gui/app.py runs the window
+    collector = garbage_collected_in_gui_thread()  # noqa: F841 - as dgcalib-gui runs it
     window = MainWindow(remember_layout=False)
     window.ask_save_changes = lambda *a: "discard"
     window.show_error = lambda *a, **k: results.append(("error", a[2] if len(a) > 2 else a))

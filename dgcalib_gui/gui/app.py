@@ -37,6 +37,18 @@ def build_parser() -> argparse.ArgumentParser:
 QUIET_QT_MESSAGES = ("This plugin does not support propagateSizeHints",)
 
 
+def garbage_collected_in_gui_thread():
+    """Python's garbage collected in the GUI thread only, on a timer (keep the object).
+
+    A widget collected in a worker thread (where the calibration allocates) has its
+    deletion deferred to the GUI thread by PySide6, which can then run inside another
+    widget's destruction and deadlock on Qt's connection lock.
+    """
+    from pyqtgraph.util.garbage_collector import GarbageCollector
+
+    return GarbageCollector(interval=1.0)
+
+
 def _qt_message(mode, context, message: str) -> None:
     """Qt's messages on stderr, as Qt writes them, but for :data:`QUIET_QT_MESSAGES`."""
     if not message.startswith(QUIET_QT_MESSAGES):
@@ -60,14 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     app.setApplicationName("dgcalib-gui")
     app.setApplicationDisplayName("dgcalib")
 
-    from pyqtgraph.util.garbage_collector import GarbageCollector
-
     from .main_window import MainWindow
 
-    # Python's garbage collected in the GUI thread only, on a timer: a widget collected
-    # in a worker thread has its deletion deferred to the GUI thread by PySide6, which
-    # can deadlock inside another widget's destruction.
-    collector = GarbageCollector(interval=1.0)  # noqa: F841 - kept for the loop's life
+    collector = garbage_collected_in_gui_thread()  # noqa: F841 - kept for the loop's life
     window = MainWindow(remember_layout=not args.screenshot)
     previous_hook = sys.excepthook
     sys.excepthook = window.handle_exception
