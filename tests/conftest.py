@@ -102,9 +102,11 @@ def window(qtbot, errors):
 
 
 @pytest.fixture(autouse=True)
-def _garbage_collected_in_the_main_thread():
-    """No automatic garbage collection during a test; each test's garbage is collected
-    in the main thread when it ends (as the application does: gui/app.py).
+def _garbage_collected_in_the_main_thread(request):
+    """No automatic garbage collection during a GUI test (one with ``qtbot``); its
+    garbage is collected in the main thread when it ends (as the application does:
+    gui/app.py). Other tests make no Qt objects and are left alone (a full collection
+    costs some 70 ms with Qt loaded).
 
     Left to Python's cyclic collector, a window of an earlier test may be collected in
     a calibration worker thread; PySide6 then defers its deletion to the main thread,
@@ -113,6 +115,9 @@ def _garbage_collected_in_the_main_thread():
     """
     import gc
 
+    if "qtbot" not in request.fixturenames:
+        yield
+        return
     gc.disable()
     try:
         yield
