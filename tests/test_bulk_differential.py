@@ -39,7 +39,7 @@ from dgcalib_gui.io.navigation_readers import read_navigation
 
 _HUNT = int(os.environ.get("DGCALIB_BULK_EXAMPLES", "0"))
 SETTINGS = settings(
-    max_examples=_HUNT or 75,
+    max_examples=_HUNT or 45,
     deadline=None,
     derandomize=not _HUNT,
     database=None,

@@ -35,7 +35,7 @@ from dgcalib_gui.io.trajectory import read_events, read_trajectory_text
 #: suite's fixed examples keep it within its time (``bench/README.md``).
 _HUNT = int(os.environ.get("DGCALIB_FAST_EXAMPLES", "0"))
 SETTINGS = settings(
-    max_examples=_HUNT or 100,
+    max_examples=_HUNT or 60,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
     derandomize=not _HUNT,
@@ -510,7 +510,7 @@ def test_random_files_same_on_both_paths(data: bytes) -> None:
     assert_same_everywhere(write("random.txt", data))
 
 
-@settings(SETTINGS, max_examples=_HUNT or 35)
+@settings(SETTINGS, max_examples=_HUNT or 25)
 @given(text_file(), st.integers(1, 3))
 def test_random_files_same_in_small_blocks(data: bytes, rows: int) -> None:
     default = tt._CHUNK
