@@ -97,6 +97,16 @@ class StripResult:
     forced: bool = False     # gross, but forced into the block estimate (strips.include)
     off_deg: float = float("nan")  # angle of its mean misalignment from the strips' centre
 
+    @property
+    def state(self) -> str:
+        """``"disabled"`` (by the project), ``"forced"`` (gross, forced in), ``"gross"``
+        (far off the others: left out), or ``"on"``."""
+        if not self.enabled:
+            return "disabled"
+        if self.forced:
+            return "forced"
+        return "gross" if self.gross else "on"
+
 
 @dataclass
 class BlockResult:

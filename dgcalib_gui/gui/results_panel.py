@@ -53,13 +53,13 @@ GROSS_COLOR = QColor("#B00020")
 WARNING_COLOR = "#B35900"
 
 
+#: The "On" column's text for each :attr:`StripResult.state`.
+STATE_TEXT = {"on": "yes", "disabled": "no", "gross": "gross", "forced": "forced"}
+
+
 def strip_state(st) -> str:
     """``yes``, ``no`` (disabled), ``gross`` (far off the others: left out), ``forced``."""
-    if not st.enabled:
-        return "no"
-    if getattr(st, "forced", False):
-        return "forced"
-    return "gross" if getattr(st, "gross", False) else "yes"
+    return STATE_TEXT[st.state]
 
 
 def diagnostics_html(diagnostics: list) -> str:

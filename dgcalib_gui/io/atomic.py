@@ -32,6 +32,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from ..errors import InputError
+from .input_files import node_kind
 
 #: The tag in the temporary files' names (with the writing process's id).
 TEMP_TAG = "dgcalib"
@@ -90,15 +91,6 @@ def _input_named(st: os.stat_result, allow: os.stat_result | None) -> str | None
     return None
 
 
-def _kind(mode: int) -> str:
-    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
-                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-                       (stat.S_ISSOCK, "a socket")):
-        if test(mode):
-            return name
-    return "not a regular file"
-
-
 def output_target(path: str | os.PathLike, allow: str | os.PathLike | None = None) -> Path:
     """The file a write to ``path`` replaces, after the output policy (module docstring).
 
@@ -131,7 +123,7 @@ def output_target(path: str | os.PathLike, allow: str | os.PathLike | None = Non
     except OSError as exc:
         raise InputError(path, f"cannot write: {exc.strerror or exc}") from None
     if not stat.S_ISREG(st.st_mode):
-        raise InputError(path, f"is {_kind(st.st_mode)}; dgcalib writes regular files only "
+        raise InputError(path, f"is {node_kind(st.st_mode)}; dgcalib writes regular files only "
                          "(choose a file name)")
     allowed = None
     if allow is not None:

@@ -22,7 +22,8 @@ MAX_TEXT_BYTES = 1 << 30
 MAX_JSON_BYTES = 256 << 20
 
 
-def _kind(mode: int) -> str:
+def node_kind(mode: int) -> str:
+    """What a file-system node that is not a regular file is, for messages."""
     for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
                        (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
                        (stat.S_ISSOCK, "a socket")):
@@ -61,7 +62,7 @@ def regular_file(path: str | os.PathLike, what: str = "file",
                          f"{getattr(exc, 'strerror', None) or exc}") from None
     if not stat.S_ISREG(st.st_mode):
         wanted = "a regular file" if what == "file" else f"a {what} (a regular file)"
-        raise InputError(path, f"is {_kind(st.st_mode)}, not {wanted}{named}")
+        raise InputError(path, f"is {node_kind(st.st_mode)}, not {wanted}{named}")
     if max_bytes is not None and st.st_size > max_bytes:
         raise InputError(path, f"{_size(st.st_size)} is more than a {what} can be here (at "
                          f"most {_size(max_bytes)}){named}; is it the right file?")

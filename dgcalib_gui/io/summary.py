@@ -14,13 +14,13 @@ def _f(x: float, width: int = 10, digits: int = 6) -> str:
     return f"{x:{width}.{digits}f}" if math.isfinite(x) else f"{'-':>{width}}"
 
 
+#: The strip table's "on" column for each :attr:`StripResult.state`.
+STATE_TEXT = {"on": "y", "disabled": "n", "gross": "gross", "forced": "forced"}
+
+
 def strip_state(st) -> str:
     """``y``, ``n`` (disabled), ``gross`` (far off the others: left out) or ``forced``."""
-    if not st.enabled:
-        return "n"
-    if getattr(st, "forced", False):
-        return "forced"
-    return "gross" if getattr(st, "gross", False) else "y"
+    return STATE_TEXT[st.state]
 
 
 def summary_lines(result: CalibrationResult, unmatched: tuple[list, list] = ([], [])) -> list[str]:
