@@ -96,12 +96,15 @@ def default_output(project_path: Path) -> Path:
     return project_path.with_name(project_path.stem + ".calibration.json")
 
 
-def _protect(project, *others) -> None:
-    """The run's inputs: no output may replace them (io/atomic.py)."""
-    from .io.atomic import protect
+def _protect(project, *others, output=None) -> None:
+    """The run's inputs: no output may replace them (io/atomic.py). ``output`` is
+    checked against the policy now, before any work (the write checks it again)."""
+    from .io.atomic import output_target, protect
 
     files = project.input_files() if project is not None else []
     protect("cli", files + [(p, what) for p, what in others if p])
+    if output is not None:
+        output_target(output)
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
@@ -112,7 +115,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from .io.summary import summary_lines
 
     project = Project.load(args.project)
-    _protect(project)
+    out = Path(args.output) if args.output else default_output(Path(args.project))
+    _protect(project, output=out)
     settings = project.settings()
     if args.method:
         settings.method = args.method
@@ -123,7 +127,6 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     data = load_project_data(project)
     result = calibrate(data.obs, settings, progress=_progress_bar())
     unmatched = (data.report.at_only, data.report.navigation_only)
-    out = Path(args.output) if args.output else default_output(Path(args.project))
     write_calibration(out, calibration_to_dict(result, settings, project.name, unmatched))
     for w in data.report.warnings:
         print(f"warning: {w}")
@@ -180,7 +183,7 @@ def cmd_events(args: argparse.Namespace) -> int:
     from .io.project import TRAJECTORY_FORMATS, Project
 
     project = Project.load(args.project)
-    _protect(project)
+    _protect(project, output=args.output)
     nav_section = project.navigation
     if nav_section["format"] not in TRAJECTORY_FORMATS:
         raise InputError(project.path, f"navigation.format is '{nav_section['format']}': "
@@ -221,7 +224,7 @@ def cmd_georef(args: argparse.Namespace) -> int:
         Path(args.project))
     _protect(project, (calib_path, "the calibration file (--calibration)"),
              *((p, "a --navigation file") for p in args.navigation),
-             *((p, "an --events file") for p in args.events))
+             *((p, "an --events file") for p in args.events), output=args.output)
     calib = read_calibration(calib_path)  # validated (io/calibration_schema.py)
     run = georef_project(project, calib, frame=args.frame, ltp_origin_deg=args.ltp_origin,
                          apply_shifts=args.apply_shifts,
@@ -247,7 +250,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .io.report import write_report
 
     project = Project.load(args.project)
-    _protect(project, (args.calibration, "the calibration file (--calibration)"))
+    _protect(project, (args.calibration, "the calibration file (--calibration)"),
+             output=args.output)
     calib, warnings = _read_or_calibrate(project, args.calibration)
     source = args.calibration or None
     checks = [check_project(project, calib, apply_shifts=False, source=source)]

@@ -112,9 +112,24 @@ def test_a_fifo_is_refused_at_once_and_kept(proj, tmp_path, capsys):
     os.mkfifo(fifo)
     t0 = time.monotonic()
     code, err = _run(["calibrate", proj, "-o", fifo], capsys)
-    assert code == EXIT_INPUT and time.monotonic() - t0 < 5.0
+    assert code == EXIT_INPUT and time.monotonic() - t0 < 5.0  # (a FIFO would block forever)
     assert "is a FIFO (named pipe); dgcalib writes regular files only" in err
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+
+
+def test_an_output_is_refused_before_any_file_is_read(proj, tmp_path, capsys, monkeypatch):
+    import dgcalib_gui.io.loader as loader
+
+    def read(*args, **kwargs):
+        raise AssertionError("the files were read before the output was checked")
+
+    monkeypatch.setattr(loader, "load_project_data", read)
+    fifo = tmp_path / "out.json"
+    os.mkfifo(fifo)
+    for argv in (["calibrate", proj, "-o", fifo], ["report", proj, "-o", fifo],
+                 ["calibrate", proj, "-o", proj.parent / "at_eo.txt"]):
+        code, err = _run(argv, capsys)
+        assert code == EXIT_INPUT and "error: " in err, argv
 
 
 @pytest.mark.skipif(not ROOT, reason="mknod of a character device needs root")
