@@ -194,8 +194,11 @@ def test_heights_in_feet_is_one_error(sim):
     dU = np.median(obs.nav_llh[:, 2]) * (1 / 0.3048 - 1)
     assert 40 < dU < 70
     obs.nav_llh[:, 2] /= 0.3048
-    d = raised(obs, settings(low))
-    assert d.code == "height-unit" and f"+{dU:.0f}" in d.message
+    # 50 m: a geoid could do that too, so the result stands, with the feet named
+    res = calibrate(obs, settings(low))
+    within_3_sigma(res)
+    assert "with the navigation heights in feet (x 0.3048) they agree to" in \
+        " ".join(res.warnings) and f"+{dU:.0f}" in " ".join(res.warnings)
 
 
 def test_geoid_heights_warn_and_the_boresight_stays(sim):

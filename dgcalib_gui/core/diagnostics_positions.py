@@ -25,6 +25,7 @@ from .diagnostics import (
     POSITIONS_HORIZONTAL_M,
     POSITIONS_VERTICAL_M,
     TIME_FIT_LEFT,
+    WARNING,
     Diagnostic,
     ImplausibleInput,
     RunContext,
@@ -79,6 +80,9 @@ def check_positions(ctx: RunContext) -> list[Diagnostic]:
     return out
 
 
+#: Largest |geoid undulation| (m, EGM2008: -106 to +85) and some: beyond it a vertical
+#: offset is no geoid.
+GEOID_MAX_M = 110.0
 #: Images of the every-run sample of the positions check.
 SAMPLE = 4096
 
@@ -233,9 +237,9 @@ def _time_diagnostic(ctx: RunContext, b: int, fit: TimeOffsetFit, h_now: float,
     return Diagnostic("time-offset", message, check, severity)
 
 
-#: Whole time offsets tried by moving the events along a trajectory, in order of
-#: preference: the GPS-UTC leap seconds, whole hours (time zones), whole days
-#: (seconds of the week against seconds of the day).
+#: Whole time offsets tried by moving the events along a trajectory (the one that
+#: fits best is named): the GPS-UTC leap seconds, whole hours (time zones), whole
+#: days (seconds of the week against seconds of the day).
 MOVED_TIMES_S = np.array([s * v for v in [float(x) for x in sorted(LEAP_SECONDS, reverse=True)]
                           + [3600.0 * h for h in range(1, 15)]
                           + [86400.0 * d for d in range(1, 7)] for s in (1.0, -1.0)])
@@ -305,10 +309,12 @@ def _feet_hypotheses(ctx: RunContext, b: int, rows: np.ndarray, dU: np.ndarray):
     for side, h, sign in cases:
         for what, k in ((f"the {side} heights in feet (x 0.3048)", FOOT_M),
                         (f"the {side} heights in metres, not feet (/ 0.3048)", 1.0 / FOOT_M)):
-            key = ctx.key(b, "navigation.crs") if side == "navigation" else "crs"
+            section = "navigation" if side == "navigation" else "at"
+            crs = ctx.key(b, "navigation.crs") if side == "navigation" else "crs"
             yield (what, median_of(dU + sign * h * (k - 1.0)),
-                   f"the unit of the {side} heights (a CRS in feet, {key}, converts easting "
-                   "and northing; the heights must be metres or stated as feet)")
+                   f"the unit of the {side} heights: state it "
+                   f"({ctx.key(b, section + '.height_unit')}: \"m\", \"ft\" or \"us-ft\"), "
+                   f"or the CRS ({crs}), whose vertical unit they follow")
 
 
 def _block_positions(ctx: RunContext, b: int, rows: np.ndarray) -> list[Diagnostic]:
@@ -331,23 +337,31 @@ def _block_positions(ctx: RunContext, b: int, rows: np.ndarray) -> list[Diagnost
         if fit is not None and fit.reverses:
             # decisive: ten times smaller, down to a GNSS error or to what the velocity
             # noise times the offset leaves (5 % of the offset's distance)
-            if fit.after_m * DECISIVE_RATIO <= h_now and \
-                    fit.after_m <= max(POSITIONS_HORIZONTAL_M, TIME_FIT_LEFT * h_now):
+            decisive = fit.after_m * DECISIVE_RATIO <= h_now and \
+                fit.after_m <= max(POSITIONS_HORIZONTAL_M, TIME_FIT_LEFT * h_now)
+            # a fraction of a second worth under 10 m is a lever arm as well: a warning
+            lever_too = not _whole_offset(fit)[1] and abs(fit.dt_s) * fit.speed_m_s < 10.0
+            if decisive and not lever_too:
                 raise ImplausibleInput(_time_diagnostic(ctx, b, fit, h_now, ERROR))
-            if fit.after_m * 4.0 <= h_now:
+            if decisive:
+                notes.append(_time_diagnostic(ctx, b, fit, h_now, WARNING).message)
+            elif fit.after_m * 4.0 <= h_now:
                 notes.append(f"a time offset of about {fit.dt_s:+.1f} s explains part of it "
                              f"({m_text(fit.after_m)} left)")
         moved = _moved_times(ctx, b, rows, h_now)
         if moved is not None:
             raise ImplausibleInput(moved)
     if abs(v_now) > POSITIONS_VERTICAL_M:
-        for what, after, check in _feet_hypotheses(ctx, b, rows, r[:, 2]):
-            if abs(after) <= POSITIONS_VERTICAL_M and abs(after) * DECISIVE_RATIO <= abs(v_now):
+        what, after, check = min(_feet_hypotheses(ctx, b, rows, r[:, 2]),
+                                 key=lambda h: abs(h[1]))  # the best, not the first
+        if abs(after) <= POSITIONS_VERTICAL_M and abs(after) * DECISIVE_RATIO <= abs(v_now):
+            if abs(v_now) > GEOID_MAX_M:  # no geoid explains it
                 raise ImplausibleInput(Diagnostic(
                     "height-unit",
                     f"{where}AT and navigation projection centres are {v_now:+.1f} m apart "
                     f"vertically (median); with {what} they agree to {after:+.2f} m",
                     check, ERROR))
+            notes.append(f"with {what} they agree to {after:+.2f} m ({check})")
         mad = median_of(np.abs(r[:, 2] - v_now)) * 1.4826
         if abs(v_now) < 120.0 and mad < 0.1 * abs(v_now):
             notes.append(f"the height difference is nearly constant ({v_now:+.1f} m, robust "

@@ -228,7 +228,7 @@ class Project:
             for key in ("at", "navigation", "terrain_height_m"):
                 if key in d:
                     raise self._fail(f"{key}: not used when blocks is given; move it into "
-                                     "each block (blocks[].{key})")
+                                     f"each block (blocks[].{key})")
             ids = [b["id"] for b in blocks_raw]
             for i, bid in enumerate(ids):
                 if "/" in bid:
