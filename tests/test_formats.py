@@ -184,7 +184,9 @@ def test_canonical_header_reads_and_every_swap_is_refused(tmp_path, name, varian
             with pytest.raises(InputError) as exc:
                 read(name, variant, path)
             text = str(exc.value)
-            assert "\n" not in text and text.startswith(f"{path}:1: header names ")
+            # (one-letter names are not refused outside AT files: one of the pair may be)
+            assert "\n" not in text and text.startswith((f"{path}:1: header names ",
+                                                         f"{path}:1: header name "))
             assert f"{names[j]} {names[i]}" in text or f"{names[i]}" in text
             found = re.search(r"columns (\{.*?\}) reads it", text)
             if fmt.kind != formats.EVENTS:

@@ -183,8 +183,9 @@ def test_a_navigation_file_given_as_at(tmp_path):
     path = tmp_path / "nav.txt"
     path.write_text(NAV)
     text = error_of(read_at, path)
-    assert text.startswith(f"{path}:1: header names time X Y Z roll pitch (columns 2, 3, 4, 5, "
-                           "6, 7) where at.format 'opk' reads x y z omega phi kappa")
+    # (Z at phi: a one-letter position name where an attitude belongs is not refused)
+    assert text.startswith(f"{path}:1: header names time X Y roll pitch (columns 2, 3, 4, 6, "
+                           "7) where at.format 'opk' reads x y z phi kappa")
     assert "its columns are those of navigation.format 'text' with a projected " \
            "navigation.crs: is it that file?" in text
 
@@ -343,3 +344,18 @@ def test_messages_name_the_block_of_a_multi_block_project(tmp_path, capsys):
     assert line.startswith(f"error: {tmp_path / 'b.txt'}:1: header names Yaw Pitch Roll "
                            "(columns 5, 6, 7) where blocks[1].at.format 'opk' reads omega phi "
                            "kappa: this is a Metashape reference export")
+
+
+def test_one_letter_attitude_names_are_not_taken_for_positions(tmp_path):
+    """R P Y (roll, pitch, yaw) in a navigation header: Y is no longitude here."""
+    path = tmp_path / "rpy.txt"
+    path.write_text("id time lat lon h R P Y\n01001 1.0 59.1 10.9 800 0.1 0.2 90\n"
+                    "01002 2.0 59.2 10.9 800 0.1 0.2 91\n01003 3.0 59.3 10.9 800 0.1 0.2 92\n")
+    nav = read_navigation(path, geographic=True)
+    assert nav.rph_rad[:, 2].tolist() == pytest.approx(np.radians([90.0, 91.0, 92.0]).tolist())
+    path.write_text("id time E N h roll pitch heading\n" + "\n".join(
+        f"0100{i} {i}.0 600000 6500000 800 0.1 0.2 90" for i in range(3)) + "\n")
+    swapped = tmp_path / "swapped.txt"  # a swap within the positions is still refused
+    swapped.write_text(path.read_text().replace("E N", "N E"))
+    with pytest.raises(InputError, match="header names N E"):
+        read_navigation(swapped)

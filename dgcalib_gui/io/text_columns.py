@@ -435,6 +435,17 @@ def _unit_problem(
     return None
 
 
+_POSITION_ROLES = {"x", "y", "z", "easting", "northing", "latitude", "longitude", "height"}
+_ATTITUDE_ROLES = {"omega", "phi", "kappa", "roll", "pitch", "heading"}
+
+
+def _group(role: str) -> str:
+    """``position``, ``attitude`` or the role itself (ids, times, strips)."""
+    if role in _POSITION_ROLES:
+        return "position"
+    return "attitude" if role in _ATTITUDE_ROLES else role
+
+
 def check_header(
     table: TextTable,
     format_name: str,
@@ -491,7 +502,11 @@ def check_header(
         got = _known(name)
         if got is None or role in got:
             continue
-        if explicit and len(formats.normalise(name)[0]) == 1:
+        # one letter is ambiguous between a position and an attitude (Y for yaw or
+        # longitude, H for heading or height): such a name is not refused there, nor
+        # any one letter in an explicit mapping; within a group (x, y swapped) it is
+        if len(formats.normalise(name)[0]) == 1 and (
+                explicit or all(_group(r) != _group(role) for r in got)):
             continue
         bad.append((role, col, name, got))
     if bad:
