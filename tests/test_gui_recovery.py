@@ -215,3 +215,16 @@ def test_diff_lines_names_nested_and_absent_keys():
         'strips.disabled: in the file [], in the recovered edits ["2"]',
         'notes: in the file (absent), in the recovered edits "n"',
     ]
+
+
+def test_a_recovery_file_is_read_as_strictly_as_a_project(project_path):
+    from dgcalib_gui.errors import InputError
+
+    side = recovery_path(project_path)
+    side.write_text('{"dgcalib_recovery": 1, "dgcalib_recovery": 1, "project": {}}')
+    with pytest.raises(InputError, match="given twice"):
+        read_recovery_file(project_path)
+    side.unlink()
+    os.mkfifo(side)  # never opened: it would block
+    with pytest.raises(InputError, match="is a FIFO"):
+        read_recovery_file(project_path)

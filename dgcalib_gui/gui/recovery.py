@@ -41,7 +41,9 @@ import shiboken6
 from PySide6.QtWidgets import QMessageBox, QWidget
 
 from ..errors import InputError
+from ..io import strict_json
 from ..io.atomic import atomic_write_text
+from ..io.input_files import read_text
 from ..io.project import Project
 
 RECOVERY_SUFFIX = ".recovery"
@@ -120,14 +122,10 @@ def read_recovery(project_path: str | os.PathLike) -> Project | None:
 def read_recovery_file(project_path: str | os.PathLike) -> tuple[Project, dict] | None:
     """The recovered project and the sidecar's other entries, or None (no sidecar)."""
     side = recovery_path(project_path)
-    if not side.is_file():
+    if not side.exists():
         return None
-    try:
-        content = json.loads(side.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(side, f"cannot read the recovery file: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(side, f"not valid JSON: {exc.msg}", exc.lineno, exc.colno) from None
+    # as strict as a project file: a regular file of bounded size, standard JSON
+    content = strict_json.loads(read_text(side, "recovery file"), side)
     if not (isinstance(content, dict) and content.get("dgcalib_recovery") == RECOVERY_VERSION
             and isinstance(content.get("project"), dict)):
         raise InputError(side, "not a dgcalib recovery file")
