@@ -211,14 +211,16 @@ def test_stale_debris_of_a_dead_process_is_removed(tmp_path):
     out = tmp_path / "out.json"
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True).stdout.strip()
-    stale = tmp_path / f".out.json.dgcalib-{dead}-abc123.tmp"
-    live = tmp_path / f".out.json.dgcalib-{os.getppid()}-def456.tmp"  # its writer lives
-    other = tmp_path / f".other.json.dgcalib-{dead}-abc123.tmp"  # another output's
-    for p in (stale, live, other):
+    host = atomic._host()
+    stale = tmp_path / f".out.json.dgcalib-{host}-{dead}-abc123.tmp"
+    live = tmp_path / f".out.json.dgcalib-{host}-{os.getppid()}-def456.tmp"  # writer lives
+    other = tmp_path / f".other.json.dgcalib-{host}-{dead}-abc123.tmp"  # another output's
+    remote = tmp_path / f".out.json.dgcalib-elsewhere-{dead}-abc123.tmp"  # another host's
+    for p in (stale, live, other, remote):
         p.write_text("x")
     atomic_write_text(out, "new")
     assert out.read_text() == "new"
-    assert not stale.exists() and live.exists() and other.exists()
+    assert not stale.exists() and live.exists() and other.exists() and remote.exists()
     assert remove_stale_temporaries(tmp_path / "other.json") == [other]
 
 
@@ -232,7 +234,7 @@ def test_temporary_files_are_named_with_the_pid(tmp_path, monkeypatch):
 
     monkeypatch.setattr(os, "replace", spy)
     atomic_write_text(tmp_path / "a.txt", "x")
-    assert seen and seen[0].startswith(f".a.txt.dgcalib-{os.getpid()}-")
+    assert seen and seen[0].startswith(f".a.txt.dgcalib-{atomic._host()}-{os.getpid()}-")
     assert seen[0].endswith(".tmp")
 
 

@@ -12,11 +12,12 @@ The policy (:func:`output_target`), for every file dgcalib writes (CLI and GUI):
 - a read-only file (no write bit) is refused, not replaced; the permission bits
   of the file replaced are kept (and its owner, where the process may set it).
 
-Writes go to a temporary file ``.NAME.dgcalib-PID-XXXXXXXX.tmp`` in the same
+Writes go to a temporary file ``.NAME.dgcalib-HOST-PID-XXXXXXXX.tmp`` in the same
 folder, flushed to disk and renamed over the target, so readers see the old or
 the new file, never half. The temporary files of this process are removed on
 SIGTERM and SIGINT (:func:`install_signal_cleanup`); a later write to the same
-output removes those whose process is gone (after SIGKILL or a power cut).
+output removes those of this machine whose process is gone (after SIGKILL or a
+power cut); another machine's (a shared folder) are left alone.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import contextlib
 import os
 import re
 import signal
+import socket
 import stat
 import tempfile
 import threading
@@ -142,11 +144,17 @@ def output_target(path: str | os.PathLike, allow: str | os.PathLike | None = Non
 # --------------------------------------------------------- temporary files
 
 
+def _host() -> str:
+    """This machine's name as it goes into a temporary file's name (no dots or dashes)."""
+    return re.sub(r"[^A-Za-z0-9]", "_", socket.gethostname())[:32] or "host"
+
+
 def _temp_prefix(name: str) -> str:
-    return f".{name}.{TEMP_TAG}-{os.getpid()}-"
+    return f".{name}.{TEMP_TAG}-{_host()}-{os.getpid()}-"
 
 
-_TEMP_RE = re.compile(rf"^\.(?P<name>.+)\.{TEMP_TAG}-(?P<pid>\d+)-[^.]+\.tmp(\.\w+)?$")
+_TEMP_RE = re.compile(
+    rf"^\.(?P<name>.+)\.{TEMP_TAG}-(?P<host>\w+)-(?P<pid>\d+)-[^.]+\.tmp(\.\w+)?$")
 
 
 def _alive(pid: int) -> bool:
@@ -175,7 +183,9 @@ def remove_stale_temporaries(target: str | os.PathLike) -> list[Path]:
         if not name.startswith(prefix):
             continue
         m = _TEMP_RE.match(name)
-        if m is None or m["name"] != target.name or _alive(int(m["pid"])):
+        # only this machine's: on a shared folder another host's pid says nothing here
+        if m is None or m["name"] != target.name or m["host"] != _host() or \
+                _alive(int(m["pid"])):
             continue
         p = folder / name
         with contextlib.suppress(OSError):
