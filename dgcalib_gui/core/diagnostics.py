@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .geometry import FrameSettings, Geometry, Observations
-from .rotations import matrix_to_xyz, wrap_rad, xyz_to_matrix
+from .rotations import RADIANS_PER_UNIT, matrix_to_xyz, wrap_rad, xyz_to_matrix
 from .stats import median_columns
 from .strips import rotation_angle_between
 
@@ -92,7 +92,7 @@ TIME_FIT_LEFT = 0.05
 #: At most this many strips are named one by one.
 MAX_NAMED = 10
 
-RAD_PER_UNIT = {"deg": np.pi / 180.0, "gon": np.pi / 200.0, "rad": 1.0}
+RAD_PER_UNIT = RADIANS_PER_UNIT
 FOOT_M = 0.3048
 #: GPS - UTC in whole seconds since 1999 (13 s) up to today's 18 s (since 2017).
 LEAP_SECONDS = range(13, 19)

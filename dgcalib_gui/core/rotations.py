@@ -19,6 +19,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+#: Radians per unit of the angle units of the input files: a full circle is 360 deg,
+#: 400 gon, 2 pi rad.
+RADIANS_PER_UNIT: dict[str, float] = {"deg": np.pi / 180.0, "gon": np.pi / 200.0, "rad": 1.0}
+
 
 def _trig(a: ArrayLike) -> tuple[np.ndarray, np.ndarray, float, float]:
     a = np.asarray(a, dtype=float)

@@ -36,6 +36,10 @@ KINDS = (AT, NAVIGATION, TRAJECTORY, EVENTS)
 PROJECTED = "projected"
 GEOGRAPHIC = "geographic"
 
+#: The time scales of a trajectory and its events (``navigation.time_system``), with
+#: the largest time each allows (s): GPS seconds of the week, of the day, UTC of the day.
+TIME_SYSTEMS: dict[str, float] = {"gps-sow": 604800.0, "gps-sod": 86400.0, "utc-sod": 86400.0}
+
 
 class HeightUnit(NamedTuple):
     """A unit of heights: its project key, its name and metres per unit."""

@@ -24,7 +24,7 @@ from ..core.geometry import FrameSettings
 from ..core.rotations import is_rotation
 from ..core.system import SystemSettings
 from ..errors import InputError
-from . import formats, schema, strict_json
+from . import formats, schema, strict_json, units
 from .atomic import atomic_write_text
 from .input_files import decode_utf8, read_bytes
 from .schema_nodes import got
@@ -39,7 +39,7 @@ TRAJECTORY_FORMATS = formats.TRAJECTORY_FORMATS
 TIME_SYSTEMS = schema.TIME_SYSTEMS
 #: The CRS of an SBET trajectory when navigation.crs is not given.
 SBET_DEFAULT_CRS = "EPSG:4979"
-ANGLE_UNITS = ("deg", "gon", "rad")
+ANGLE_UNITS = units.ANGLE_UNITS
 
 #: The default of every key (sections as dicts), from the schema.
 DEFAULTS: dict[str, Any] = schema.defaults(schema.project_schema())

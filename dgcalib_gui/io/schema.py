@@ -330,7 +330,7 @@ def project_schema() -> Section:
     return _SCHEMA[0]
 
 
-TIME_SYSTEMS = ("gps-sow", "gps-sod", "utc-sod")
+TIME_SYSTEMS = tuple(formats.TIME_SYSTEMS)
 
 
 def reference_markdown() -> str:

@@ -68,7 +68,7 @@ from .units import file_angle_unit, to_radians
 
 TRAJECTORY_FORMATS = formats.TRAJECTORY_FORMATS
 #: Time systems and the largest time each allows (seconds of the week / day).
-TIME_SYSTEMS: dict[str, float] = {"gps-sow": 604800.0, "gps-sod": 86400.0, "utc-sod": 86400.0}
+TIME_SYSTEMS = formats.TIME_SYSTEMS
 #: Warnings naming single images, at most this many (the rest are counted).
 MAX_IMAGE_WARNINGS = 20
 

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..core.rotations import RADIANS_PER_UNIT
+
 #: The angle units a reader accepts, as written in a project file.
 ANGLE_UNITS: tuple[str, ...] = ("deg", "gon", "rad")
 
-# Radians per unit: a full circle is 360 deg, 400 gon, 2 pi rad.
-_RADIANS_PER_UNIT = {"deg": np.pi / 180.0, "gon": np.pi / 200.0, "rad": 1.0}
+_RADIANS_PER_UNIT = RADIANS_PER_UNIT  # (core/rotations.py: one table for core and io)
 
 
 def check_angle_unit(unit: str) -> str:
