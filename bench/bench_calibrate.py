@@ -156,7 +156,9 @@ def run_once(project: Path, output: Path) -> tuple[float, float, float]:
     env = child_env(project.parent.parent)
     with tempfile.TemporaryFile() as err:
         t = time.perf_counter()
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, env=env)
+        # in this checkout's folder: `-m` puts the working folder first on the path, so
+        # a run started from another checkout would time that one's code
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, env=env, cwd=ROOT)
         _, status, usage = os.wait4(proc.pid, 0)  # this child's own rusage
         wall = time.perf_counter() - t
         proc.returncode = code = os.waitstatus_to_exitcode(status)
