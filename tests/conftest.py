@@ -67,6 +67,19 @@ def private_qsettings(tmp_path, monkeypatch):
     QSettings.setPath(QSettings.Format.IniFormat, QSettings.Scope.UserScope, str(folder))
 
 
+def new_window(qtbot, register: bool = True):
+    """A shown main window without a remembered layout; ``register=False`` leaves it out
+    of qtbot's clean-up (a test that lets it go as a crash would)."""
+    from dgcalib_gui.gui.main_window import MainWindow
+
+    w = MainWindow(remember_layout=False)
+    if register:
+        qtbot.addWidget(w)
+    w.show()
+    qtbot.waitExposed(w)
+    return w
+
+
 @pytest.fixture
 def project_path(tmp_path) -> Path:
     return copy_sample(tmp_path)

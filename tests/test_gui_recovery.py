@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import new_window
 from PySide6.QtCore import QEvent, Qt
 from PySide6.QtWidgets import QApplication
 
@@ -49,15 +50,6 @@ def prompts(monkeypatch) -> dict:
     return calls
 
 
-def _window(qtbot, register=True) -> MainWindow:
-    w = MainWindow(remember_layout=False)
-    if register:
-        qtbot.addWidget(w)
-    w.show()
-    qtbot.waitExposed(w)
-    return w
-
-
 def _open(qtbot, w, path):
     with qtbot.waitSignal(w.resultApplied, timeout=TIMEOUT):
         assert w.open_project(path, run_calibration=True)
@@ -70,7 +62,7 @@ def _uncheck(qtbot, w, row):
 
 def _crash_with_edits(qtbot, path: Path) -> None:
     """A window edits the project and goes without closing (no save, no discard)."""
-    w = _window(qtbot, register=False)
+    w = new_window(qtbot, register=False)
     _open(qtbot, w, path)
     _uncheck(qtbot, w, 1)
     assert recovery_path(path).exists()
@@ -89,7 +81,7 @@ def test_a_file_changed_since_the_crash_is_a_conflict_kept_by_default(qtbot, pro
                                                                      project_path):
     _crash_with_edits(qtbot, project_path)
     _edit_file(project_path, outliers={"k": 4.5}, name="renamed on disk")
-    w = _window(qtbot)
+    w = new_window(qtbot)
     _open(qtbot, w, project_path)
     assert prompts["restore"] == [] and len(prompts["conflict"]) == 1
     diff = "\n".join(prompts["conflict"][0])
@@ -109,7 +101,7 @@ def test_a_conflict_restored_on_request(qtbot, prompts, project_path):
     _crash_with_edits(qtbot, project_path)
     _edit_file(project_path, outliers={"k": 4.5})
     prompts["answers"]["conflict"] = "restore"
-    w = _window(qtbot)
+    w = new_window(qtbot)
     _open(qtbot, w, project_path)
     assert len(prompts["conflict"]) == 1
     assert w.project.strips["disabled"] == ["2"] and w.isWindowModified()
@@ -118,7 +110,7 @@ def test_a_conflict_restored_on_request(qtbot, prompts, project_path):
 
 def test_an_unchanged_file_gets_the_plain_restore_prompt(qtbot, prompts, project_path):
     _crash_with_edits(qtbot, project_path)
-    w = _window(qtbot)
+    w = new_window(qtbot)
     _open(qtbot, w, project_path)
     assert prompts["restore"] == [project_path] and prompts["conflict"] == []
     assert w.project.strips["disabled"] == ["2"]
@@ -130,7 +122,7 @@ def test_a_copied_folder_does_not_offer_the_originals_changes(qtbot, prompts, pr
     _crash_with_edits(qtbot, project_path)
     copy = tmp_path / "copy"
     shutil.copytree(project_path.parent, copy)
-    w = _window(qtbot)
+    w = new_window(qtbot)
     _open(qtbot, w, copy / project_path.name)
     assert prompts["restore"] == [] and prompts["conflict"] == [] and prompts["elsewhere"] == []
     log = w.log.toPlainText()
@@ -141,12 +133,12 @@ def test_a_copied_folder_does_not_offer_the_originals_changes(qtbot, prompts, pr
 
 
 def test_a_second_window_is_told_the_project_is_open_elsewhere(qtbot, prompts, project_path):
-    first = _window(qtbot)
+    first = new_window(qtbot)
     _open(qtbot, first, project_path)
     _uncheck(qtbot, first, 1)
     side = recovery_path(project_path)
     before = side.read_bytes()
-    second = _window(qtbot)
+    second = new_window(qtbot)
     _open(qtbot, second, project_path)
     assert prompts["elsewhere"] == ["another window of this session"]
     assert prompts["restore"] == [] and prompts["conflict"] == []
@@ -173,7 +165,7 @@ def test_another_live_process_holding_the_project_is_named(qtbot, prompts, proje
 
     parent = os.getppid()
     _sidecar_held_by(project_path, parent, _process_start(parent))
-    w = _window(qtbot)
+    w = new_window(qtbot)
     _open(qtbot, w, project_path)
     assert prompts["elsewhere"] == [f"another dgcalib window (process {parent})"]
     assert recovery_path(project_path).exists()
@@ -184,13 +176,13 @@ def test_a_dead_or_reused_pid_is_a_crash(qtbot, prompts, project_path):
     dead = int(subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                               capture_output=True, text=True).stdout)
     _sidecar_held_by(project_path, dead, "1")
-    w = _window(qtbot)
+    w = new_window(qtbot)
     _open(qtbot, w, project_path)
     assert prompts["elsewhere"] == [] and prompts["restore"] == [project_path]
     w.runner.abandon()
     w.close()
     _sidecar_held_by(project_path, os.getppid(), "not its start time")  # a reused pid
-    w2 = _window(qtbot)
+    w2 = new_window(qtbot)
     _open(qtbot, w2, project_path)
     assert prompts["elsewhere"] == [] and len(prompts["restore"]) == 2
     w2.runner.abandon()

@@ -20,7 +20,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from conftest import slow_calibrate
+from conftest import new_window, slow_calibrate
 from PySide6.QtCore import QEvent, Qt
 from PySide6.QtWidgets import QApplication
 
@@ -68,15 +68,6 @@ def dialogs(monkeypatch) -> dict:
     monkeypatch.setattr(RelocateDialog, "relocate", classmethod(relocate))
     calls["answers"] = answers
     return calls
-
-
-def new_window(qtbot, register: bool = True) -> MainWindow:
-    w = MainWindow(remember_layout=False)
-    if register:
-        qtbot.addWidget(w)
-    w.show()
-    qtbot.waitExposed(w)
-    return w
 
 
 @pytest.fixture
