@@ -41,6 +41,8 @@ class DataSafety(QObject):
         self.watcher = ProjectFileWatcher(self)
         self.watcher.changed.connect(self._on_changed_on_disk)
         self.missing: list = []
+        #: False while undo or redo reads the inputs again: missing ones are shown, not asked for
+        self.offer_relocation = True
         self.relocate_button = QPushButton("Relocate missing files…")
         self.relocate_button.setVisible(False)
         self.relocate_button.clicked.connect(self.relocate)
@@ -76,7 +78,7 @@ class DataSafety(QObject):
         """
         self.watcher.watch(watched_files(project))
         self.missing = missing_inputs(project)
-        if self.missing and self._relocate_missing():
+        if self.missing and self.offer_relocation and self._relocate_missing():
             self.window.setWindowModified(True)
             self.edited()
             self.watcher.watch(watched_files(project))
@@ -108,7 +110,9 @@ class DataSafety(QObject):
         for m in self.missing:
             window.log.log(f"missing input file: {m.key}: {m.path}", "error")
         chosen = RelocateDialog.relocate(window, self.missing)
-        changed = apply_relocations(window.project, self.missing, chosen)
+        changed = window.undo.record(  # one undoable command (undo.py)
+            "relocation", lambda: apply_relocations(window.project, self.missing, chosen),
+            lambda keys: "Relocate " + ", ".join(keys))
         for key in changed:
             window.log.log(f"relocated {key}: {chosen[key]}")
         self.missing = missing_inputs(window.project)

@@ -36,12 +36,14 @@ from . import export as export_mod
 from . import preferences
 from . import use_calibration as use_mod
 from .actions import build_actions
+from .context_menus import install_context_menus
 from .data_safety import DataSafety
 from .plots import PlanView, StripSeriesPlot
 from .preferences import app_settings
-from .project_tree import ProjectTreeModel, ProjectTreeView
+from .project_tree import ProjectTreeView
 from .result_view import residual_view_combo, restyle, show_output
 from .results_panel import LogPanel, ResultsPanel
+from .undo import ProjectUndo, UndoTreeModel
 from .window_dialogs import WindowDialogs
 from .worker import RunOutput, TaskRunner, run
 
@@ -119,7 +121,8 @@ class MainWindow(WindowDialogs, QMainWindow):
             plot.imageClicked.connect(self.select_image)
             plot.imageActivated.connect(self.toggle_image)
 
-        self.tree_model = ProjectTreeModel(self)
+        self.undo = ProjectUndo(self)  # every edit a command (undo.py)
+        self.tree_model = UndoTreeModel(self.undo, self)
         self.tree_model.edited.connect(self._on_project_edited)
         self.tree = ProjectTreeView()
         self.tree.setModel(self.tree_model)
@@ -140,6 +143,8 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.statusBar().addPermanentWidget(self.progress)
 
         self.actions_ = build_actions(self)
+        self.undo.install()  # Edit menu, undo history
+        install_context_menus(self)  # plots, tree, strip table (context_menus.py)
         self.safety = DataSafety(self)  # recovery copy, files on disk (data_safety.py)
         self._restore_settings()
         self._update_title()
@@ -181,6 +186,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         project, restored = self.safety.opening(project)  # offer a recovery copy
         self.set_project(project, run_calibration)
         if restored:
+            self.undo.restored()  # no clean state: it differs from the file
             self.setWindowModified(True)
         self.add_recent(project.path)
         return True
@@ -192,6 +198,7 @@ class MainWindow(WindowDialogs, QMainWindow):
     def set_project(self, project: Project, run_calibration: bool = False) -> None:
         ref = weakref.WeakMethod(self._inputs)  # (the registry must not keep a window)
         atomic.protect(("window", id(self)), lambda: (ref() or list)())
+        self.undo.project_changing(project)  # another project: a new undo stack
         self._rerun_pending = False
         self.runner.abandon()
         self.rerun_timer.stop()
@@ -259,6 +266,7 @@ class MainWindow(WindowDialogs, QMainWindow):
             self.log.log(f"cannot save: {exc}", "error")
             return False
         self.setWindowModified(False)
+        self.undo.saved()
         self.safety.saved(old_path)  # drop the recovery copy, watch the saved file
         self._update_title()
         self.path_label.setText(str(self.project.path))
@@ -528,7 +536,13 @@ class MainWindow(WindowDialogs, QMainWindow):
             return
         from .settings_dialog import SettingsDialog
 
-        changed = SettingsDialog.edit(self, self.project)
+        changed = self.undo.record("settings", lambda: SettingsDialog.edit(self, self.project),
+                                   lambda c: "Change settings: " + ", ".join(sorted(c)),
+                                   keys=lambda c: c)
+        self.settings_changed(changed)
+
+    def settings_changed(self, changed: set[str]) -> None:
+        """Read again or re-run after settings changed (an edit, its undo or redo)."""
         if not changed:
             return
         self.setWindowModified(True)
