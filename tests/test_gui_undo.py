@@ -313,17 +313,17 @@ def test_settings_change_undo_reruns_with_the_restored_settings(env, win, monkey
     w, r0 = win, env["r0"]
     stack = w.undo.stack
 
-    def dialog(parent, project, change):
-        new = copy.deepcopy(project.data)
-        change(new)
-        changed = {k for k in set(new) | set(project.data) if new.get(k) != project.data.get(k)}
-        project.data.clear()
-        project.data.update(new)
-        return changed
+    def dialog(change):
+        def edit(cls, parent, project):  # what the dialog's apply() does
+            new = copy.deepcopy(project.data)
+            change(new)
+            changed = {k for k in {*new, *project.data} if new.get(k) != project.data.get(k)}
+            project.data.clear()
+            project.data.update(new)
+            return changed
+        monkeypatch.setattr(SettingsDialog, "edit", classmethod(edit))
 
-    monkeypatch.setattr(SettingsDialog, "edit", classmethod(
-        lambda cls, parent, project: dialog(parent, project,
-                                            lambda d: d["outliers"].update(k=2.0))))
+    dialog(lambda d: d["outliers"].update(k=2.0))
     r1 = rerun(w, w.edit_settings)
     assert r1.k == 2.0 and r1.n_outliers > r0.n_outliers
     assert close_to(r1, engine(env, lambda d: d["outliers"].update(k=2.0)))
@@ -333,20 +333,21 @@ def test_settings_change_undo_reruns_with_the_restored_settings(env, win, monkey
     assert w.project.data == env["data"] and r.k == 3.0
     assert_same(r, r0)
     assert_same(rerun(w, stack.redo), r1)
-    assert_same(rerun(w, stack.undo), r0)
-    # a change of an input section: undo and redo read the files again
-    monkeypatch.setattr(SettingsDialog, "edit", classmethod(
-        lambda cls, parent, project: dialog(parent, project,
-                                            lambda d: d["at"].update(ltp_origin=None))))
+    # an image, then a change of an input section (the files read again)
+    i = an_image(r0, outlier=False)
+    r2 = rerun(w, lambda: w.toggle_image(i))
+    dialog(lambda d: d["at"].update(ltp_origin=None))
     out = wait_for(w.runner.resultReady, w.edit_settings)[0]
-    assert out.loaded and stack.count() == 1 and stack.text(0) == "Change settings: at"
-    assert_same(out.result, r0)  # (the same values, read again)
-    out = wait_for(w.runner.resultReady, stack.undo)[0]
-    assert out.loaded and w.project.data == env["data"]
+    assert out.loaded and stack.count() == 3 and stack.text(2) == "Change settings: at"
+    assert_same(out.result, r2)  # (the same values, read again)
+    dialog(lambda d: None)
+    w.edit_settings()  # nothing changed (or cancelled): no step
+    assert stack.count() == 3 and stack.index() == 3
+    # all three undone at once: the read the first undo starts has k = 2 and the
+    # image out; it must give way to one with the project as restored
+    out = wait_for(w.runner.resultReady, lambda: stack.setIndex(0))[0]
+    assert w.project.data == env["data"] and out.loaded
     assert_same(out.result, r0)
-    monkeypatch.setattr(SettingsDialog, "edit", classmethod(lambda cls, parent, project: set()))
-    w.edit_settings()  # cancelled: no step
-    assert stack.count() == 1 and stack.index() == 0
     wait_until(lambda: w.tree_model.result is w.output.result)
 
 
@@ -473,6 +474,8 @@ def test_save_marks_the_stack_clean(env, win):
     rerun(w, stack.redo)
     assert not w.isWindowModified()
     rerun(w, stack.undo)
+    assert w.save() and stack.isClean() and stack.index() == 0  # (the file as it was)
+    assert json.loads(env["path"].read_text()) == env["data"]
 
 
 def test_shortcuts_menu_and_history(env, win):
@@ -508,58 +511,54 @@ def test_many_overrides_as_one_by_one():
         assert many.data == one.data
 
 
-# ---- a window of its own: relocation, recovery, another project -------------------------
-def test_relocation_undo_redo_and_another_project(env, tmp_path, monkeypatch):
+# ---- relocation, recovery, another project (last: it opens other projects) ----------
+def test_relocation_recovery_and_another_project(env, win, tmp_path, monkeypatch):
+    from dgcalib_gui.gui.recovery import RecoveryFile
+
+    w = win
+    stack = w.undo.stack
     path = copy_sample(tmp_path)
-    at = path.parent / "at_eo.txt"
     moved = path.parent / "at_moved.txt"
-    shutil.move(at, moved)
+    shutil.move(path.parent / "at_eo.txt", moved)
     asked: list = []
     monkeypatch.setattr(RelocateDialog, "relocate", classmethod(
         lambda cls, parent, missing: asked.append([m.key for m in missing])
         or {"at.path": str(moved)}))
-    monkeypatch.setattr(MainWindow, "ask_save_changes", classmethod(lambda cls, p: "discard"))
-    w = make_window()
+    w.tree_model.setData(w.tree_model.index(0, 0), Qt.CheckState.Unchecked, CHECK)
+    assert stack.count() == 1
     wait_for(w.resultApplied, lambda: w.open_project(path, run_calibration=True))
-    r1 = w.output.result
-    stack = w.undo.stack
+    # opening another project: a new stack; the relocation is its first step
     assert asked == [["at.path"]] and stack.count() == 1
     assert stack.text(0) == "Relocate at.path" and w.isWindowModified()
+    r1 = w.output.result
+    assert_same(r1, env["r0"])  # (the same data in another file)
     stack.undo()  # the old path again: missing; nothing read, no dialog
     assert w.project.data["at"]["path"] == "at_eo.txt" and asked == [["at.path"]]
     assert w.output is None and [m.key for m in w.safety.missing] == ["at.path"]
     assert w.safety.relocate_button.isVisibleTo(w) and not w.isWindowModified()
-    wait_for(w.resultApplied, stack.redo)
+    wait_for(w.resultApplied, stack.redo)  # read and calibrated again
     assert w.project.data["at"]["path"] == "at_moved.txt" and not w.safety.missing
     assert_same(w.output.result, r1)
     assert asked == [["at.path"]] and w.isWindowModified()
-    # opening another project: a new, empty stack
-    w.tree_model.setData(w.tree_model.index(0, 0), Qt.CheckState.Unchecked, CHECK)
-    assert stack.count() == 2
+    # a project restored from its recovery copy has no clean state
     other = copy_sample(tmp_path, "oeepe_c1_10000")
-    assert w.open_project(other)
-    assert stack.count() == 0 and not w.undo.actions["undo"].isEnabled()
-    assert not w.isWindowModified()
-    close_window(w)
-
-
-def test_restored_project_has_no_clean_state(env, tmp_path, monkeypatch):
-    from dgcalib_gui.gui.recovery import RecoveryFile
-
-    path = copy_sample(tmp_path)
-    edited = Project.load(path)
+    edited = Project.load(other)
     edited.set_strip_enabled("2", False)
-    monkeypatch.setattr(RecoveryFile, "ask_restore", classmethod(lambda cls, p, pp, s: True))
-    monkeypatch.setattr(MainWindow, "ask_save_changes", classmethod(lambda cls, p: "discard"))
-    w = make_window()
     assert RecoveryFile(w).update(edited)
-    wait_for(w.resultApplied, lambda: w.open_project(path))  # read, not calibrated
+    monkeypatch.setattr(RecoveryFile, "ask_restore", classmethod(lambda cls, p, pp, s: True))
+    assert w.open_project(other)
+    w.runner.abandon()  # (no need to read it)
+    assert stack.count() == 0 and not w.undo.actions["undo"].isEnabled()
     assert w.project.strips["disabled"] == ["2"] and w.isWindowModified()
-    w.tree_model.setData(w.tree_model.index(0, 0), Qt.CheckState.Unchecked, CHECK)
-    assert w.undo.stack.count() == 1 and w.isWindowModified()
-    w.undo.stack.undo()
+    w.undo.record("strip", lambda: w.project.set_strip_enabled("3", False), "Disable strip 3")
+    assert stack.count() == 1 and w.isWindowModified()
+    stack.undo()
     assert w.isWindowModified()  # back at the restored edits, not at the file
     assert w.project.strips["disabled"] == ["2"]
-    w.undo.stack.redo()
-    assert w.save() and not w.isWindowModified() and w.undo.stack.isClean()
-    close_window(w)
+    stack.redo()
+    assert w.save() and not w.isWindowModified() and stack.isClean()
+    # the window as the module found it: the project opened again, the same result
+    wait_for(w.resultApplied, lambda: w.open_project(env["path"], run_calibration=True))
+    assert stack.count() == 0 and not w.isWindowModified()
+    assert_same(w.output.result, env["r0"])
+    env["r0"] = w.output.result

@@ -305,6 +305,8 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.setWindowModified(True)
         self.safety.edited()  # the recovery copy
         if self.output is None:
+            if self.runner.running:  # a first read: it has the project as it was
+                self._auto_rerun()
             return
         if kind in ("strip", "block"):
             restyle(self.plots.values(), self.strip_enabled())  # at once, before the rerun
@@ -554,7 +556,7 @@ class MainWindow(WindowDialogs, QMainWindow):
             self.runner.abandon()
             self.output = None
             self._start(self.project, do_calibrate=True)
-        elif self.output is not None:
+        elif self.output is not None or self.runner.running:  # (a read: the old settings)
             self._auto_rerun()
 
     @Slot()
