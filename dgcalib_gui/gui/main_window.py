@@ -534,14 +534,8 @@ class MainWindow(WindowDialogs, QMainWindow):
 
     @Slot()
     def edit_settings(self) -> None:
-        if self.project is None:
-            return
-        from .settings_dialog import SettingsDialog
-
-        changed = self.undo.record("settings", lambda: SettingsDialog.edit(self, self.project),
-                                   lambda c: "Change settings: " + ", ".join(sorted(c)),
-                                   keys=lambda c: c)
-        self.settings_changed(changed)
+        if self.project is not None:
+            self.settings_changed(self.undo.edit_settings())  # the dialog, one command
 
     def settings_changed(self, changed: set[str]) -> None:
         """Read again or re-run after settings changed (an edit, its undo or redo)."""

@@ -201,6 +201,15 @@ class ProjectUndo(QObject):
             safety.offer_relocation = True
         safety.edited()
 
+    def edit_settings(self) -> set[str]:
+        """The settings dialog; its accepted changes one command. The changed keys."""
+        from .settings_dialog import SettingsDialog
+
+        w = self.window
+        return self.record("settings", lambda: SettingsDialog.edit(w, w.project),
+                           lambda keys: "Change settings: " + ", ".join(sorted(keys)),
+                           keys=lambda keys: keys)
+
     # ---- edits of many images or strips (one command) --------------------------------
     def set_images(self, images: Sequence[int] | np.ndarray, mode: str,
                    text: str | None = None) -> bool:
