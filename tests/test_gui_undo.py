@@ -18,13 +18,19 @@ import numpy as np
 import pytest
 from conftest import copy_sample
 from pyqtgraph import Point
-from PySide6.QtCore import QEventLoop, QPointF, Qt, QTimer
+from PySide6.QtCore import QEventLoop, QModelIndex, QPointF, Qt, QTimer
 from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import QApplication, QMenu, QToolTip
 
 from dgcalib_gui.core.calibration import calibrate
 from dgcalib_gui.gui import plot_select
-from dgcalib_gui.gui.context_menus import find_action, image_menu, strip_menu, strip_table_menu
+from dgcalib_gui.gui.context_menus import (
+    find_action,
+    image_menu,
+    strip_menu,
+    strip_table_menu,
+    tree_menu,
+)
 from dgcalib_gui.gui.data_safety import DataSafety
 from dgcalib_gui.gui.file_watch import RelocateDialog
 from dgcalib_gui.gui.main_window import MainWindow
@@ -309,6 +315,22 @@ def test_strip_table_menu(env, win):
     assert_same(rerun(w, w.undo.stack.undo), r0)
 
 
+def test_tree_menu_of_each_row(env, win):
+    w, r0 = win, env["r0"]
+    model = w.tree_model
+    i = an_image(r0, outlier=False)
+    image = tree_menu(w, model.index_of_image(i, 3))  # any column of the row
+    assert [a.objectName() for a in image.actions() if a.objectName()] == [
+        "image_exclude", "image_force_in", "image_reset", "image_copy_id"]
+    assert image.actions()[0].text() == f"Image {r0.image_id[i]}"  # its section title
+    strip = tree_menu(w, model.index(4, 0))
+    assert [a.text() for a in strip.actions() if a.objectName()][:2] == [
+        "Disable strip", "Only this strip"]
+    assert tree_menu(w, QModelIndex()) is None  # below the rows
+    assert w.tree.contextMenuPolicy() == Qt.ContextMenuPolicy.CustomContextMenu
+    assert w.results.table.contextMenuPolicy() == Qt.ContextMenuPolicy.CustomContextMenu
+
+
 def test_settings_change_undo_reruns_with_the_restored_settings(env, win, monkeypatch):
     w, r0 = win, env["r0"]
     stack = w.undo.stack
@@ -482,7 +504,7 @@ def test_shortcuts_menu_and_history(env, win):
     w = win
     undo, redo = w.undo.actions["undo"], w.undo.actions["redo"]
     assert QKeySequence("Ctrl+Z") in undo.shortcuts()
-    assert QKeySequence("Ctrl+Shift+Z") in redo.shortcuts()
+    assert redo.shortcuts()[0] == QKeySequence("Ctrl+Shift+Z")  # the one the menu shows
     menus = {a.text(): a.menu() for a in w.menuBar().actions() if a.menu()}
     titles = list(menus)
     assert titles.index("&Edit") == titles.index("&File") + 1
@@ -540,22 +562,32 @@ def test_relocation_recovery_and_another_project(env, win, tmp_path, monkeypatch
     assert w.project.data["at"]["path"] == "at_moved.txt" and not w.safety.missing
     assert_same(w.output.result, r1)
     assert asked == [["at.path"]] and w.isWindowModified()
-    # a project restored from its recovery copy has no clean state
-    other = copy_sample(tmp_path, "oeepe_c1_10000")
+    # a project restored from its recovery copy has no clean state (two blocks: the
+    # block rows' menu)
+    other = copy_sample(tmp_path, "oeepe_c1_two_heights")
     edited = Project.load(other)
-    edited.set_strip_enabled("2", False)
+    edited.set_strip_enabled("1:5000/2", False)
     assert RecoveryFile(w).update(edited)
     monkeypatch.setattr(RecoveryFile, "ask_restore", classmethod(lambda cls, p, pp, s: True))
-    assert w.open_project(other)
-    w.runner.abandon()  # (no need to read it)
+    wait_for(w.resultApplied, lambda: w.open_project(other))  # read, not calibrated
     assert stack.count() == 0 and not w.undo.actions["undo"].isEnabled()
-    assert w.project.strips["disabled"] == ["2"] and w.isWindowModified()
-    w.undo.record("strip", lambda: w.project.set_strip_enabled("3", False), "Disable strip 3")
-    assert stack.count() == 1 and w.isWindowModified()
+    assert w.project.strips["disabled"] == ["1:5000/2"] and w.isWindowModified()
+    model = w.tree_model
+    assert model.block_ids == ["1:5000", "1:10000"]
+    menu = tree_menu(w, model.index(1, 0))
+    assert [a.text() for a in menu.actions() if a.objectName()] == [
+        "Disable block", "Only this block", "Collapse"]  # (blocks open at first)
+    trigger(menu, "block_toggle")
+    second = [model.strip_ids[s] for s in model.block_strips[1]]
+    assert stack.text(0) == "Disable block 1:10000"
+    assert w.project.strips["disabled"] == ["1:5000/2", *second]
     stack.undo()
     assert w.isWindowModified()  # back at the restored edits, not at the file
-    assert w.project.strips["disabled"] == ["2"]
-    stack.redo()
+    assert w.project.strips["disabled"] == ["1:5000/2"]
+    trigger(tree_menu(w, model.index(1, 0)), "block_only")
+    first = [model.strip_ids[s] for s in model.block_strips[0]]
+    assert sorted(w.project.strips["disabled"]) == sorted(first)
+    assert stack.count() == 1 and stack.text(0) == "Only block 1:10000"
     assert w.save() and not w.isWindowModified() and stack.isClean()
     # the window as the module found it: the project opened again, the same result
     wait_for(w.resultApplied, lambda: w.open_project(env["path"], run_calibration=True))

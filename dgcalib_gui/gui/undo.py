@@ -290,10 +290,9 @@ class ProjectUndo(QObject):
         undo = self.stack.createUndoAction(w, "&Undo")
         undo.setShortcuts(QKeySequence.keyBindings(QKeySequence.StandardKey.Undo))
         redo = self.stack.createRedoAction(w, "&Redo")
-        keys = QKeySequence.keyBindings(QKeySequence.StandardKey.Redo)
-        if QKeySequence("Ctrl+Shift+Z") not in keys:
-            keys.append(QKeySequence("Ctrl+Shift+Z"))
-        redo.setShortcuts(keys)
+        first = QKeySequence("Ctrl+Shift+Z")  # shown in the menu; the platform's too
+        redo.setShortcuts([first] + [k for k in QKeySequence.keyBindings(
+            QKeySequence.StandardKey.Redo) if k != first])
         for a, what in ((undo, "Undo"), (redo, "Redo")):
             a.setObjectName(f"action_{what.lower()}")
             a.setStatusTip(f"{what} the last edit of the project (strips, images, "
