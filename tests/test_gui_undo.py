@@ -327,6 +327,12 @@ def test_tree_menu_of_each_row(env, win):
     assert [a.text() for a in strip.actions() if a.objectName()][:2] == [
         "Disable strip", "Only this strip"]
     assert tree_menu(w, QModelIndex()) is None  # below the rows
+    # Exclude image from an image row; undone before the re-run (one re-run, the last)
+    iid = str(r0.image_id[i])
+    trigger(image, "image_exclude")
+    assert w.project.images["exclude"] == [iid]
+    assert w.undo.stack.text(0) == f"Exclude image {iid}"
+    assert_same(rerun(w, w.undo.stack.undo), r0)
     assert w.tree.contextMenuPolicy() == Qt.ContextMenuPolicy.CustomContextMenu
     assert w.results.table.contextMenuPolicy() == Qt.ContextMenuPolicy.CustomContextMenu
 
@@ -444,6 +450,18 @@ def test_rectangle_excludes_exactly_the_images_inside(env, win):
     assert stack.count() == 2 and stack.text(1) == f"Include image {r0.image_id[o]}"
     assert_same(rerun(w, stack.undo), r1)
     assert_same(rerun(w, stack.undo), r0)
+    # a box in the ey panel selects by ey (not by the ex of the first panel)
+    ey = np.degrees(r0.angles_rad[:, 1])
+    q = int(np.nanargmin(ey))  # the lowest ey: alone at its height in that panel
+    box = (QPointF(x[q] - 0.5, ey[q] + 1e-9), QPointF(x[q] + 0.5, ey[q] - 1e-9))
+    assert not (ex[q] - 1e-9 <= ey[q] <= ex[q] + 1e-9)
+    drag(plot.panels[1].getViewBox(), *box, shift)
+    assert w.project.images["exclude"] == [str(r0.image_id[q])]
+    assert_same(rerun(w, stack.undo), r0)
+    # an empty box: nothing to do, and said so
+    drag(vb, QPointF(x0, 1e6), QPointF(x1, 1e6 + 1), shift)
+    assert stack.canRedo() and stack.index() == 0
+    assert w.statusBar().currentMessage() == "No image in the rectangle"
     # a plain drag pans as before: no edit
     before = vb.viewRange()[0]
     drag(vb, QPointF(x0, y0), QPointF(x1, y0), Qt.KeyboardModifier.NoModifier)

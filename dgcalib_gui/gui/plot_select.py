@@ -82,8 +82,9 @@ class PlotEditing(QObject):
         plot.scene().sigMouseMoved.connect(self._hint)
 
     def _hint(self, scene_pos: QPointF) -> None:
-        if self.plot.image_at(scene_pos) is not None:
-            self.window.statusBar().showMessage(PLOT_HINT, HINT_MS)
+        bar = self.window.statusBar()  # (shown: no second search per move)
+        if bar.currentMessage() != PLOT_HINT and self.plot.image_at(scene_pos) is not None:
+            bar.showMessage(PLOT_HINT, HINT_MS)
 
     def _context_menu(self, vb, default: Callable) -> Callable:
         def raise_menu(ev) -> None:
