@@ -41,8 +41,6 @@ class DataSafety(QObject):
         self.watcher = ProjectFileWatcher(self)
         self.watcher.changed.connect(self._on_changed_on_disk)
         self.missing: list = []
-        #: False while undo or redo reads the inputs again: missing ones are shown, not asked for
-        self.offer_relocation = True
         self.relocate_button = QPushButton("Relocate missing files…")
         self.relocate_button.setVisible(False)
         self.relocate_button.clicked.connect(self.relocate)
@@ -78,7 +76,7 @@ class DataSafety(QObject):
         """
         self.watcher.watch(watched_files(project))
         self.missing = missing_inputs(project)
-        if self.missing and self.offer_relocation and self._relocate_missing():
+        if self.missing and self._relocate_missing():
             self.window.setWindowModified(True)
             self.edited()
             self.watcher.watch(watched_files(project))

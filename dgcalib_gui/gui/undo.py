@@ -194,11 +194,7 @@ class ProjectUndo(QObject):
         out = window.output
         run = out.result is not None if out is not None else self._had_result
         self._had_result = False
-        safety.offer_relocation = False
-        try:
-            window.set_project(project, run_calibration=run)
-        finally:
-            safety.offer_relocation = True
+        window.set_project(project, run_calibration=run)  # (none missing: no dialog)
         safety.edited()
 
     def edit_settings(self) -> set[str]:
