@@ -178,6 +178,7 @@ class ProjectUndo(QObject):
         missing = missing_inputs(project)
         if missing:  # as a project opened with missing files: nothing read
             self._had_result = window.output is not None and window.output.result is not None
+            window._rerun_pending = False  # (as set_project: nothing may follow)
             window.runner.abandon()
             window.rerun_timer.stop()
             window.output = None
