@@ -372,11 +372,13 @@ def test_settings_change_undo_reruns_with_the_restored_settings(env, win, monkey
     w.edit_settings()  # nothing changed (or cancelled): no step
     assert stack.count() == 3 and stack.index() == 3
     # all three undone at once: the read the first undo starts has k = 2 and the
-    # image out; it must give way to one with the project as restored
-    out = wait_for(w.runner.resultReady, lambda: stack.setIndex(0))[0]
-    assert w.project.data == env["data"] and out.loaded
-    assert_same(out.result, r0)
-    wait_until(lambda: w.tree_model.result is w.output.result)
+    # image out; it must give way to one with the project as restored (a result it
+    # had sent before it was cancelled may show first: the last one counts)
+    stack.setIndex(0)
+    wait_until(lambda: not (w.runner.running or w._rerun_pending or w.rerun_timer.isActive())
+               and w.output is not None and w.tree_model.result is w.output.result)
+    assert w.project.data == env["data"] and w.output.loaded
+    assert_same(w.output.result, r0)
 
 
 class FakeDrag:
