@@ -260,14 +260,7 @@ def test_strip_menu_actions_one_command_each(env, win):
     stack, model = w.undo.stack, w.tree_model
     s = int(r0.strip_index[np.flatnonzero(r0.outlier)[0]])  # a strip with outliers
     sid, ids = model.strip_ids[s], list(model.strip_ids)
-    menu = strip_menu(w, s)
-    assert find_action(menu, "strip_toggle").text() == "Disable strip"
-    r1 = rerun(w, find_action(menu, "strip_toggle").trigger)
-    assert stack.text(0) == f"Disable strip {sid}" and w.project.strips["disabled"] == [sid]
-    assert close_to(r1, engine(env, lambda d: d["strips"].update(disabled=[sid])))
-    assert find_action(strip_menu(w, s), "strip_toggle").text() == "Enable strip"
-    assert_same(rerun(w, stack.undo), r0)
-    # only this strip: every other strip off, one step
+    # (Disable strip: the strip table's test) only this strip: every other strip off
     r2 = rerun(w, lambda: trigger(strip_menu(w, s), "strip_only"))
     others = [t for t in ids if t != sid]
     assert sorted(w.project.strips["disabled"]) == sorted(others)
@@ -307,6 +300,9 @@ def test_strip_table_menu(env, win):
     assert w.project.strips["disabled"] == [sid]
     assert w.undo.stack.text(0) == f"Disable strip {sid}"
     assert close_to(r1, engine(env, lambda d: d["strips"].update(disabled=[sid])))
+    assert find_action(menu, "strip_toggle").text() == "Disable strip"
+    again = strip_table_menu(w, table_model.index(row, 0))
+    assert find_action(again, "strip_toggle").text() == "Enable strip"
     trigger(strip_table_menu(w, table_model.index(row, 0)), "Show in tree")
     assert w.tree_model.strip_of(w.tree.currentIndex()) == w.tree_model.strip_ids.index(sid)
     w.results.table.clearSelection()
@@ -505,19 +501,21 @@ def test_save_marks_the_stack_clean(env, win):
     w, r0 = win, env["r0"]
     stack = w.undo.stack
     i = an_image(r0, outlier=False)
-    rerun(w, lambda: w.toggle_image(i))
+    # (no waiting for the re-runs: they give way to the next, one runs at the end)
+    w.toggle_image(i)
     assert w.isWindowModified() and not stack.isClean()
     assert w.save()
     assert stack.isClean() and not w.isWindowModified()
     saved = json.loads(env["path"].read_text())
     assert saved["images"]["exclude"] == [str(r0.image_id[i])]
-    assert_same(rerun(w, stack.undo), r0)
+    stack.undo()
     assert w.isWindowModified()  # the file has the exclusion, the window not
-    rerun(w, stack.redo)
+    stack.redo()
     assert not w.isWindowModified()
-    rerun(w, stack.undo)
+    stack.undo()
     assert w.save() and stack.isClean() and stack.index() == 0  # (the file as it was)
     assert json.loads(env["path"].read_text()) == env["data"]
+    assert_same(rerun(w, lambda: None), r0)
 
 
 def test_shortcuts_menu_and_history(env, win):
