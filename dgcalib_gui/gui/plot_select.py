@@ -77,7 +77,7 @@ class PlotEditing(QObject):
             vb.raiseContextMenu = self._context_menu(vb, vb.raiseContextMenu)
             vb.mouseDragEvent = self._drag(vb, panel, vb.mouseDragEvent)
         describe = plot.describe
-        plot.describe = lambda i: f"{describe(i)}\n({POINT_HINT})"
+        plot.describe = lambda i: "\n".join(t for t in (describe(i), f"({POINT_HINT})") if t)
         plot.setStatusTip(PLOT_HINT)
         plot.scene().sigMouseMoved.connect(self._hint)
 
