@@ -6,22 +6,36 @@ from typing import TYPE_CHECKING
 
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import QMenu, QStyle, QToolBar
+from PySide6.QtWidgets import QMenu, QToolBar
+
+from .icons import app_icon, icon
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
 
 Key = QKeySequence.StandardKey
-Pix = QStyle.StandardPixmap
+
+#: The icon of each action (``resources/icons/<name>.svg``); an action that is not
+#: built (``undo``/``redo`` before the Edit menu exists) is skipped.
+ACTION_ICONS = {
+    "new": "new", "open": "open", "save": "save", "save_as": "save_as",
+    "export": "export", "export_plots": "export_plots", "export_eo": "export_eo",
+    "export_report": "export_report", "compare": "compare",
+    "clear_compare": "clear_compare", "run": "run", "cancel": "cancel",
+    "settings": "settings", "undo": "undo", "redo": "redo",
+}
+#: The toolbar's actions, in order (None: a separator).
+TOOLBAR = ("open", "save", None, "run", "cancel", "settings", None,
+           "export", "export_eo", "export_report")
+#: Shorter labels beside the toolbar's icons than the menus' texts.
+TOOLBAR_TEXT = {"export": "Export Calibration", "export_eo": "Exterior Orientation",
+                "export_report": "Report"}
 
 
-def _action(w: MainWindow, text: str, slot, shortcut=None, icon: Pix | None = None,
-            tip: str = "") -> QAction:
+def _action(w: MainWindow, text: str, slot, shortcut=None, tip: str = "") -> QAction:
     a = QAction(text, w)
     if shortcut is not None:
         a.setShortcuts(shortcut if isinstance(shortcut, list) else [QKeySequence(shortcut)])
-    if icon is not None:
-        a.setIcon(w.style().standardIcon(icon))
     if tip:
         a.setStatusTip(tip)
         a.setToolTip(tip)
@@ -42,15 +56,14 @@ def _fill_recent(w: MainWindow, menu: QMenu) -> None:
 def build_actions(w: MainWindow) -> dict[str, QAction]:
     """Create the actions, menus and toolbar of ``w``; the actions by name."""
     a = {
-        "new": _action(w, "&New Project from Files…", w.new_project, Key.New, Pix.SP_FileIcon,
+        "new": _action(w, "&New Project from Files…", w.new_project, Key.New,
                        "Make a project from an AT file and a navigation file"),
-        "open": _action(w, "&Open…", w.open_dialog, Key.Open, Pix.SP_DialogOpenButton,
+        "open": _action(w, "&Open…", w.open_dialog, Key.Open,
                         "Open a project (.dgcal)"),
-        "save": _action(w, "&Save", w.save, Key.Save, Pix.SP_DialogSaveButton,
+        "save": _action(w, "&Save", w.save, Key.Save,
                         "Save the project"),
         "save_as": _action(w, "Save &As…", w.save_as, Key.SaveAs),
         "export": _action(w, "&Export Calibration…", w.export_calibration, "Ctrl+E",
-                          Pix.SP_ArrowDown,
                           "Write the calibration JSON, the summary and the plots"),
         "export_plots": _action(w, "Export &Plots (PNG/SVG)…", w.export_plots),
         "export_eo": _action(w, "Export E&xterior Orientation…", w.export_eo,
@@ -65,14 +78,20 @@ def build_actions(w: MainWindow) -> dict[str, QAction]:
                                  tip="Remove the other calibration's lines from the plot"),
         "quit": _action(w, "&Quit", w.close, Key.Quit),
         "run": _action(w, "&Run", w.run_calibration, [QKeySequence("F5"), QKeySequence("Ctrl+R")],
-                       Pix.SP_MediaPlay, "Run the calibration (F5)"),
-        "cancel": _action(w, "&Cancel", w.cancel_calibration, "Esc", Pix.SP_MediaStop,
+                       "Run the calibration (F5)"),
+        "cancel": _action(w, "&Cancel", w.cancel_calibration, "Esc",
                           "Cancel the running calibration"),
         "settings": _action(w, "&Settings…", w.edit_settings, Key.Preferences,
-                            Pix.SP_FileDialogDetailedView, "Calibration settings of the project"),
+                            "Calibration settings of the project"),
         "about": _action(w, "&About dgcalib", w.about),
     }
     a["clear_compare"].setEnabled(False)
+    for key, name in ACTION_ICONS.items():
+        if key in a:
+            a[key].setIcon(icon(name))
+    a["about"].setIcon(app_icon())
+    for key, text in TOOLBAR_TEXT.items():
+        a[key].setIconText(text)
     if not a["settings"].shortcuts():
         a["settings"].setShortcut(QKeySequence("Ctrl+,"))
 
@@ -124,7 +143,7 @@ def build_actions(w: MainWindow) -> dict[str, QAction]:
     tb = QToolBar("Main", w)
     tb.setObjectName("toolbar_main")
     tb.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextBesideIcon)
-    for key in ("open", "save", None, "run", "cancel", "settings", None, "export"):
+    for key in TOOLBAR:
         if key is None:
             tb.addSeparator()
         else:

@@ -65,6 +65,19 @@ def _qt_message(mode, context, message: str) -> None:
         sys.stderr.write(message + "\n")
 
 
+def set_app_icon(app) -> None:
+    """The application's icon on ``app`` (its windows inherit it) and its desktop entry.
+
+    The desktop file name ties the windows to ``resources/<APP_ID>.desktop`` (Wayland
+    takes the window's icon and name from it).
+    """
+    from ..resource_files import APP_ID
+    from .icons import app_icon
+
+    app.setDesktopFileName(APP_ID)
+    app.setWindowIcon(app_icon())
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.screenshot and args.project is None:
@@ -81,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     app.setOrganizationName("dgcalib")
     app.setApplicationName("dgcalib-gui")
     app.setApplicationDisplayName("dgcalib")
+    set_app_icon(app)
 
     from .main_window import MainWindow
 
