@@ -3,7 +3,7 @@
 Every icon is an SVG on a 24 x 24 grid, stroked 2 units wide with round caps and
 joins, in a mid-tone slate (#718096) that keeps a contrast of at least 3.4:1 on
 white, on light grey and on the dark window colours of dark themes; the accents
-(run green #2f9e44, cancel/clear red #e04848, export arrow and pencil blue
+(run green #2e9a42, cancel/clear red #e04848, export arrow and pencil blue
 #1c7ed6) are mid-tones too. Closed bodies carry the stroke colour at 18 % opacity.
 ``resources/README.md`` describes the style for whoever draws the next one.
 
