@@ -5,7 +5,7 @@ joins, in a mid-tone slate (#718096) that keeps a contrast of at least 3.4:1 on
 white, on light grey and on the dark window colours of dark themes; the accents
 (run green #2e9a42, cancel/clear red #e04848, export arrow and pencil blue
 #1c7ed6) are mid-tones too. Closed bodies carry the stroke colour at 18 % opacity.
-``resources/README.md`` describes the style for whoever draws the next one.
+docs/desktop-integration.md describes the style for whoever draws the next one.
 
 The files are read through :func:`dgcalib_gui.resource_files.resources`
 (``importlib.resources``), so an installed wheel has them.
