@@ -18,8 +18,11 @@ import difflib
 import importlib.util
 import sys
 from importlib import resources as _ir
-from importlib.abc import Traversable
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # importlib.resources.abc from Python 3.11; importlib.abc goes in 3.14
+    from importlib.resources.abc import Traversable
 
 #: The reverse-DNS id of the application (AppStream id, desktop file and icon name).
 APP_ID = "io.github.dgcalib.dgcalib"
