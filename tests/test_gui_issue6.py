@@ -185,7 +185,7 @@ def test_export_eo_ltp_without_origin_is_an_error(qtbot, window, project_path, m
     target = project_path.with_name("eo.ltp.txt")
     save_path_to(monkeypatch, target)
     window.actions_["export_eo"].trigger()
-    assert errors and "origin" in errors[0][1]
+    assert errors == [] and "origin" in window.message_bar.text()  # the bar, not a dialog
     assert not target.exists()
 
 
@@ -364,7 +364,8 @@ def test_compare_logs_shows_and_overlays(qtbot, window, project_path, monkeypatc
                         classmethod(lambda cls, parent, folder: str(other_path)))
     shown = []
     monkeypatch.setattr(MainWindow, "show_comparison",
-                        classmethod(lambda cls, parent, title, lines: shown.append(lines)))
+                        classmethod(lambda cls, parent, title, cmp, paths:
+                                    shown.append(cmp.lines())))
     window.actions_["compare"].trigger()
     assert errors == []
     assert len(shown) == 1
@@ -404,4 +405,4 @@ def test_compare_bad_file_shows_error(qtbot, window, project_path, monkeypatch, 
     bad.write_text("{not json")
     monkeypatch.setattr(MainWindow, "ask_calibration_path", classmethod(lambda cls, p, f: str(bad)))
     window.actions_["compare"].trigger()
-    assert errors and errors[0][0] == "Cannot compare"
+    assert errors == [] and window.message_bar.text().startswith("Cannot compare")

@@ -28,7 +28,7 @@ def test_export_refuses_an_input_of_the_open_project(qtbot, window, project_path
     monkeypatch.setattr(MainWindow, "ask_save_path",
                         classmethod(lambda cls, parent, title, suggested, filters: str(target)))
     window.actions_["export"].trigger()
-    assert errors and "is an input of this run" in errors[-1][1]
+    assert "is an input of this run" in window.message_bar.text()  # the bar, not a dialog
     assert target.read_bytes() == before
     assert [p.name for p in project_path.parent.iterdir() if ".tmp" in p.name] == []
 

@@ -152,7 +152,7 @@ def test_settings_dialog_on_several_blocks(qtbot, project_path):
     assert not dialog.nav_unit.isEnabled() and "differs between the blocks" in \
         dialog.units_note.text()
     dialog.terrain[0].setValue(TERRAIN_MIN_M)
-    dialog.focal.setValue(0.0)
+    dialog.focal.set_number(None)  # empty: not set (0 is refused: c > 0)
     dialog.apply()
     assert "terrain_height_m" not in project.data["blocks"][0]
     assert project.data["camera"]["focal_length_mm"] is None

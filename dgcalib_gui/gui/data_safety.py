@@ -18,6 +18,7 @@ from PySide6.QtWidgets import QMessageBox, QPushButton, QWidget
 
 from ..errors import InputError
 from ..io.project import Project
+from . import feedback
 from .file_watch import (
     ProjectFileWatcher,
     RelocateDialog,
@@ -116,6 +117,7 @@ class DataSafety(QObject):
 
     def _show_missing(self) -> None:
         self.relocate_button.setVisible(bool(self.missing))
+        feedback.show_missing(self.window, self.missing, self.relocate)
         if self.missing:
             self.window.statusBar().showMessage(
                 f"{len(self.missing)} input file(s) missing: "
@@ -154,6 +156,7 @@ class DataSafety(QObject):
         reload_project = project_file in paths
         unsaved = window.isWindowModified()
         if not self.ask_reload(window, paths, unsaved and reload_project):
+            feedback.show_reloaded(window, paths, reloaded=False)
             return
         if reload_project:
             try:
@@ -164,11 +167,13 @@ class DataSafety(QObject):
             self.recovery.remove(project.path)
             window.set_project(fresh, run_calibration=window.output is not None
                                and window.output.result is not None)
+            feedback.show_reloaded(window, paths, reloaded=True)
             return
         # an input file: read the data again, keeping the project as edited
         run = window.output is not None and window.output.result is not None
         window.set_project(project, run_calibration=run)
         window.setWindowModified(unsaved)
+        feedback.show_reloaded(window, paths, reloaded=True)
 
     def _log_recovery_error(self) -> None:
         if self.recovery.last_error:

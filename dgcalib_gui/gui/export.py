@@ -11,6 +11,7 @@ from ..io import atomic
 from ..io.atomic import atomic_write_text
 from ..io.calibration_file import calibration_to_dict, write_calibration
 from ..io.summary import summary_lines
+from . import feedback
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
@@ -27,15 +28,19 @@ def _base(path: Path) -> Path:
     return path.with_suffix("")
 
 
-def export_plots(base: str | Path, plots: dict, fmt: str = "png") -> list[Path]:
-    """Write each plot as ``BASE_NAME.FMT``; ``plots`` maps a name to a widget with ``export``."""
+def plot_outputs(base: str | Path, names, fmt: str = "png") -> list[Path]:
+    """The files :func:`export_plots` writes: ``BASE_NAME.FMT`` per plot name."""
     fmt = fmt.lower().lstrip(".")
     if fmt not in PLOT_FORMATS:
         raise ValueError(f"plot format {fmt!r}: use one of {', '.join(PLOT_FORMATS)}")
     base = Path(base)
+    return [base.with_name(f"{base.name}_{name}.{fmt}") for name in names]
+
+
+def export_plots(base: str | Path, plots: dict, fmt: str = "png") -> list[Path]:
+    """Write each plot as ``BASE_NAME.FMT``; ``plots`` maps a name to a widget with ``export``."""
     written = []
-    for name, widget in plots.items():
-        out = base.with_name(f"{base.name}_{name}.{fmt}")
+    for out, widget in zip(plot_outputs(base, plots, fmt), plots.values()):
         _export_atomically(widget, out)
         written.append(out)
     return written
@@ -48,62 +53,92 @@ def _export_atomically(widget, out: Path) -> None:
         widget.export(tmp)
 
 
+def calibration_outputs(json_path: str | Path, plot_names=(),
+                        plot_format: str = "png") -> list[Path]:
+    """The files :func:`export_calibration` writes, the JSON first: the JSON, then
+    ``BASE.summary.txt`` and ``BASE_NAME.FMT`` per plot beside it (``BASE``: the JSON's
+    name without ``.calibration.json`` / ``.json``)."""
+    json_path = Path(json_path)
+    base = _base(json_path)
+    return [json_path, base.with_name(base.name + ".summary.txt"),
+            *plot_outputs(base, plot_names, plot_format)]
+
+
 def export_calibration(json_path: str | Path, result: CalibrationResult,
                        settings: CalibrationSettings, project_name: str,
                        unmatched: tuple[list, list], plots: dict | None = None,
                        plot_format: str = "png") -> list[Path]:
     """The calibration file, ``BASE.summary.txt`` beside it and the plots.
 
-    Returns the files written (the JSON first).
+    Returns the files written (the JSON first), as :func:`calibration_outputs`.
     """
-    json_path = Path(json_path)
+    json_path, summary = calibration_outputs(json_path)
     write_calibration(json_path, calibration_to_dict(result, settings, project_name, unmatched))
-    base = _base(json_path)
-    summary = base.with_name(base.name + ".summary.txt")
     atomic_write_text(summary, "\n".join(summary_lines(result, unmatched)) + "\n")
     written = [json_path, summary]
     if plots:
-        written += export_plots(base, plots, plot_format)
+        written += export_plots(_base(json_path), plots, plot_format)
     return written
 
 
-def export_calibration_interactive(w: MainWindow) -> None:
-    """File > Export Calibration: ask for the JSON path, write it all, log the files."""
+#: Said in the file dialog's title: what Export Calibration writes besides the JSON.
+CALIBRATION_EXTRAS = ("also writes NAME.summary.txt and the plots NAME_angles.png, "
+                      "NAME_residuals.png, NAME_plan.png beside it")
+
+
+def export_calibration_interactive(w: MainWindow) -> list[Path] | None:
+    """File > Export Calibration: ask for the JSON path, write it all, list the files.
+
+    The summary and the plots go beside the JSON, named after it (the dialog's title
+    says so); any of them that exists already is replaced only when the user agrees.
+    """
     out = w.output
     if out is None or out.result is None:
-        w.show_error(w, "Nothing to export", "Run the calibration first (F5).")
-        return
+        feedback.show_notice(w, "Nothing to export", "run the calibration first (F5)")
+        return None
     p = w.project.path
-    suggested = str(p.with_name(p.stem + ".calibration.json") if p else "calibration.json")
-    path = w.ask_save_path(w, "Export calibration", suggested, "Calibration (*.json);;All (*)")
+    name = (p.stem if p else w.project.name) + ".calibration.json"
+    path = w.ask_save_path(w, f"Export calibration ({CALIBRATION_EXTRAS})",
+                           feedback.suggest_path(w, "calibration", name),
+                           "Calibration (*.json);;All (*)")
     if not path:
-        return
+        return None
+    extras = [f for f in calibration_outputs(path, w.plots, "png")[1:] if f.exists()]
+    if extras and not feedback.ask_replace(w, extras):
+        w.log.log("export cancelled: the summary or plots exist already", "warning")
+        return None
     try:
         written = export_calibration(
             path, out.result, w.project.settings(), w.project.name,
             (out.data.report.at_only, out.data.report.navigation_only), w.plots, "png")
     except (InputError, OSError) as exc:
-        w.show_error(w, "Cannot export", str(exc))
-        return
-    for f in written:
-        w.log.log(f"written: {f}")
+        feedback.show_problem(w, "Cannot export the calibration", str(exc))
+        return None
+    feedback.show_written(w, "Calibration exported", written, "calibration")
+    return written
 
 
-def export_plots_interactive(w: MainWindow) -> None:
-    """File > Export Plots: one PNG or SVG per plot, named after the chosen file."""
+def export_plots_interactive(w: MainWindow) -> list[Path] | None:
+    """File > Export Plots: one PNG or SVG per plot, named after the chosen file
+    (``NAME_angles.png``, ``NAME_residuals.png``, ``NAME_plan.png``)."""
     if w.output is None:
-        return
+        return None
     p = w.project.path
-    suggested = str(p.with_name(p.stem + ".png") if p else "plots.png")
-    path = w.ask_save_path(w, "Export plots (one file per plot)", suggested,
+    name = (p.stem if p else w.project.name) + ".png"
+    path = w.ask_save_path(w, "Export plots (one file per plot: NAME_angles, NAME_residuals, "
+                           "NAME_plan)", feedback.suggest_path(w, "plots", name),
                            "PNG image (*.png);;SVG drawing (*.svg)")
     if not path:
-        return
+        return None
     fmt = "svg" if path.lower().endswith(".svg") else "png"
+    base = Path(path).with_suffix("")
+    existing = [f for f in plot_outputs(base, w.plots, fmt) if f.exists()]
+    if existing and not feedback.ask_replace(w, existing):
+        return None
     try:
-        written = export_plots(Path(path).with_suffix(""), w.plots, fmt)
+        written = export_plots(base, w.plots, fmt)
     except OSError as exc:
-        w.show_error(w, "Cannot export", str(exc))
-        return
-    for f in written:
-        w.log.log(f"written: {f}")
+        feedback.show_problem(w, "Cannot export the plots", str(exc))
+        return None
+    feedback.show_written(w, "Plots exported", written, "plots")
+    return written

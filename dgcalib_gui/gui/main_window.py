@@ -20,7 +20,6 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QMainWindow,
-    QProgressBar,
     QTabWidget,
     QVBoxLayout,
     QWidget,
@@ -33,15 +32,17 @@ from ..errors import InputError
 from ..io import atomic
 from ..io.project import PROJECT_SUFFIX, Project
 from . import export as export_mod
-from . import preferences
+from . import feedback, preferences
 from . import use_calibration as use_mod
 from .actions import build_actions
 from .data_safety import DataSafety
+from .message_bar import MessageBar, above
 from .plots import PlanView, StripSeriesPlot
 from .preferences import app_settings
 from .project_tree import ProjectTreeModel, ProjectTreeView
 from .result_view import residual_view_combo, restyle, show_output
 from .results_panel import LogPanel, ResultsPanel
+from .status_progress import StatusProgress
 from .window_dialogs import WindowDialogs
 from .worker import RunOutput, TaskRunner, run
 
@@ -113,7 +114,8 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.tabs.addTab(self._with_options(self.residual_plot, self.residual_view,
                                             self.residual_after_box), "Projection centres")
         self.tabs.addTab(self.plan_view, "Plan view")
-        self.setCentralWidget(self.tabs)
+        self.message_bar = MessageBar()  # exports, warnings, reloads (gui/feedback.py)
+        self.setCentralWidget(above(self.message_bar, self.tabs))
         for plot in self.plots.values():
             plot.describe = self.describe_image
             plot.imageClicked.connect(self.select_image)
@@ -132,9 +134,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.log_dock = self._dock("Log", self.log, Qt.DockWidgetArea.BottomDockWidgetArea)
 
         self.path_label = QLabel("No project")
-        self.progress = QProgressBar()
-        self.progress.setRange(0, 100)
-        self.progress.setMaximumWidth(220)
+        self.progress = StatusProgress()  # one elided line of text and the percentage
         self.progress.setVisible(False)
         self.statusBar().addWidget(self.path_label, 1)
         self.statusBar().addPermanentWidget(self.progress)
@@ -198,6 +198,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.project = project
         self.output = None
         self._selected = None
+        self.message_bar.clear()  # the previous project's messages
         self.tree_model.clear()
         self.results.clear()
         for plot in self.plots.values():
@@ -224,8 +225,7 @@ class MainWindow(WindowDialogs, QMainWindow):
 
     @Slot()
     def open_dialog(self) -> None:
-        folder = str(self.project.folder) if self.project else str(Path.cwd())
-        path = self.ask_open_path(self, folder)
+        path = self.ask_open_path(self, str(feedback.start_folder(self, "project")))
         if path:
             self.open_project(path)
 
@@ -241,7 +241,8 @@ class MainWindow(WindowDialogs, QMainWindow):
     def save_as(self) -> bool:
         if self.project is None:
             return False
-        suggested = str(self.project.path or Path.cwd() / f"project{PROJECT_SUFFIX}")
+        suggested = str(self.project.path or feedback.start_folder(self, "project")
+                        / f"project{PROJECT_SUFFIX}")
         path = self.ask_save_path(self, "Save project as", suggested,
                                   f"dgcalib projects (*{PROJECT_SUFFIX})")
         if not path:
@@ -321,8 +322,7 @@ class MainWindow(WindowDialogs, QMainWindow):
 
     @Slot(float, str)
     def _on_progress(self, fraction: float, text: str) -> None:
-        self.progress.setValue(int(round(100 * fraction)))
-        self.progress.setFormat(f"{text} %p%")
+        self.progress.set_progress(fraction, text)
 
     @Slot()
     def _on_task_finished(self) -> None:
@@ -440,6 +440,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         if self._selected is not None:
             for plot in self.plots.values():
                 plot.select_image(self._selected)
+        feedback.show_run_warnings(self, self.output)
         self.resultApplied.emit(self.output)
 
     def _axis_names(self) -> tuple[str, str]:
@@ -579,6 +580,7 @@ class MainWindow(WindowDialogs, QMainWindow):
     def add_recent(self, path: str | Path | None) -> None:
         if path is not None:
             preferences.add_recent(path)
+            feedback.remember_folder("project", path)
 
     def _restore_settings(self) -> None:
         self.resize(1400, 900)

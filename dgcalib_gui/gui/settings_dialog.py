@@ -23,7 +23,6 @@ from PySide6.QtWidgets import (
     QComboBox,
     QDialog,
     QDialogButtonBox,
-    QDoubleSpinBox,
     QFormLayout,
     QGridLayout,
     QGroupBox,
@@ -40,6 +39,8 @@ from ..core.geometry import FRAMES
 from ..core.system import SHIFT_MODELS
 from ..errors import InputError
 from ..io.project import ANGLE_UNITS, DEFAULTS, Project
+from ..io.schema_nodes import ELLIPSOID_LIMITS
+from .range_spin import NOT_SET, NOT_SET_VALUE, RangeSpinBox
 
 #: Mounting presets ``M`` (``R_c^b = Rx(ex) Ry(ey) Rz(ez) M``), see docs/method.md.
 MOUNTING_PRESETS: dict[str, list[list[float]]] = {
@@ -55,8 +56,8 @@ MOUNTING_PRESETS: dict[str, list[list[float]]] = {
 #: The project key (under ``system``) of the time-delay estimate.
 TIME_DELAY_KEY = "time_delay"
 CUSTOM = "Custom"
-NOT_SET = "not set"
-TERRAIN_MIN_M = -10000.0  # the spin box's minimum shows "not set"
+#: The value of a terrain height that is not set (a field's "not set", range_spin.py).
+TERRAIN_MIN_M = NOT_SET_VALUE
 SHIFT_LABELS = {"none": "none (no GNSS shift)", "common": "common (one for the project)",
                 "block": "block (one per block)", "strip": "strip (one per strip)",
                 "strip-drift": "strip-drift (per strip, with a drift in time)"}
@@ -64,14 +65,10 @@ METHOD_LABELS = {"iterated": "iterated (eq. 8 repeated, exact)",
                  "paper-linear": "paper-linear (eq. 8 once, first order)"}
 
 
-def _spin(lo: float, hi: float, decimals: int, step: float, suffix: str = "") -> QDoubleSpinBox:
-    box = QDoubleSpinBox()
-    box.setRange(lo, hi)
-    box.setDecimals(decimals)
-    box.setSingleStep(step)
-    if suffix:
-        box.setSuffix(suffix)
-    return box
+def _spin(decimals: int, step: float, suffix: str, what: str, **range_) -> RangeSpinBox:
+    """A number field; its range from the schema (``key=``) or ``lo=``, ``hi=``: a value
+    outside is kept red, not changed (range_spin.py)."""
+    return RangeSpinBox(decimals, step, suffix, what, **range_)
 
 
 def _combo(items, labels: dict | None = None) -> QComboBox:
@@ -86,11 +83,12 @@ def _set_combo(box: QComboBox, value) -> None:
     box.setCurrentIndex(max(i, 0))
 
 
-def _vector(decimals: int, lo: float, hi: float, suffix: str) -> tuple[QWidget, list]:
+def _vector(decimals: int, suffix: str, what: str, key: str) -> tuple[QWidget, list]:
     w = QWidget()
     row = QHBoxLayout(w)
     row.setContentsMargins(0, 0, 0, 0)
-    boxes = [_spin(lo, hi, decimals, 10 ** -min(decimals, 2), suffix) for _ in range(3)]
+    boxes = [_spin(decimals, 10 ** -min(decimals, 2), suffix, f"{what} {axis}", key=key)
+             for axis in "xyz"]
     for b in boxes:
         row.addWidget(b)
     return w, boxes
@@ -108,15 +106,16 @@ class SettingsDialog(QDialog):
         self.units_note.setStyleSheet("color: #555;")
 
         self.method = _combo(METHODS, METHOD_LABELS)
-        self.k = _spin(0.5, 50.0, 2, 0.5, " σ")
+        self.k = _spin(2, 0.5, " σ", "Outlier threshold k", key="outliers.k")
         est = QGroupBox("Estimation")
         f = QFormLayout(est)
         f.addRow("Method", self.method)
         f.addRow("Outlier threshold k", self.k)
 
         self.strip_mode = _combo(STRIP_MODES)
-        self.max_gap = _spin(0.001, 1e6, 1, 1.0, " s")
-        self.max_turn = _spin(0.1, 180.0, 1, 5.0, " °")
+        self.max_gap = _spin(1, 1.0, " s", "New strip after a gap of", key="strips.max_gap_s")
+        self.max_turn = _spin(1, 5.0, " °", "New strip after a turn of",
+                              key="strips.max_turn_deg")
         self.strip_column = QLineEdit()
         self.strip_column.setPlaceholderText("header name or 0-based column")
         strips = QGroupBox("Strips")
@@ -128,7 +127,8 @@ class SettingsDialog(QDialog):
 
         self.preset = QComboBox()
         self.preset.addItems([*MOUNTING_PRESETS, CUSTOM])
-        self.matrix = [[_spin(-1.0, 1.0, 6, 1.0) for _ in range(3)] for _ in range(3)]
+        self.matrix = [[_spin(6, 1.0, "", f"Mounting M row {r + 1} column {c + 1}", lo=-1.0,
+                              hi=1.0) for c in range(3)] for r in range(3)]
         grid_w = QWidget()
         grid = QGridLayout(grid_w)
         grid.setContentsMargins(0, 0, 0, 0)
@@ -140,8 +140,10 @@ class SettingsDialog(QDialog):
         f.addRow("Preset", self.preset)
         f.addRow("Matrix", grid_w)
 
-        lever_cam_w, self.lever_cam = _vector(3, -100.0, 100.0, " m")
-        lever_gnss_w, self.lever_gnss = _vector(3, -100.0, 100.0, " m")
+        lever_cam_w, self.lever_cam = _vector(3, " m", "Lever arm IMU → camera",
+                                              "lever_arm.camera_m")
+        lever_gnss_w, self.lever_gnss = _vector(3, " m", "Lever arm IMU → GNSS antenna",
+                                                "lever_arm.gnss_antenna_m")
         lever = QGroupBox("Lever arms in the body frame (x forward, y right, z down)")
         f = QFormLayout(lever)
         f.addRow("IMU → camera", lever_cam_w)
@@ -152,8 +154,9 @@ class SettingsDialog(QDialog):
         origin_w = QWidget()
         row = QHBoxLayout(origin_w)
         row.setContentsMargins(0, 0, 0, 0)
-        self.origin = [_spin(-90, 90, 8, 0.01, " °"), _spin(-360, 360, 8, 0.01, " °"),
-                       _spin(-1000, 10000, 3, 1, " m")]
+        self.origin = [_spin(d, step, unit, f"Tangent-plane origin {name}", lo=lo, hi=hi)
+                       for (name, lo, hi), d, step, unit in zip(
+                           ELLIPSOID_LIMITS, (8, 8, 3), (0.01, 0.01, 1.0), (" °", " °", " m"))]
         for b in self.origin:
             row.addWidget(b)
         self.at_unit = _combo(ANGLE_UNITS)
@@ -181,10 +184,10 @@ class SettingsDialog(QDialog):
             "(model + v dt, v the velocity at the exposure); determinable with strips flown "
             "in different directions or at different speeds. Positive: the exposure happened "
             "dt after the logged time; add dt to navigation.time_offset_s to remove it.")
-        self.focal = _spin(0.0, 5000.0, 3, 1.0, " mm")
-        self.focal.setSpecialValueText(NOT_SET)
+        self.focal = _spin(3, 1.0, " mm", "Camera constant c", key="camera.focal_length_mm",
+                           nullable=True, start=150.0)
         self.focal.setToolTip("camera.focal_length_mm: the camera constant c the AT used "
-                              "(needed for dc)")
+                              f"(needed for dc); empty: {NOT_SET}")
         system = QGroupBox("System calibration")
         f = QFormLayout(system)
         f.addRow("GNSS shift model", self.shift)
@@ -201,12 +204,12 @@ class SettingsDialog(QDialog):
         f.addRow("Camera constant c", self.focal)
         self.blocks_box = QGroupBox("Blocks: terrain height (for dc)")
         f = QFormLayout(self.blocks_box)
-        self.terrain: list[QDoubleSpinBox] = []
+        self.terrain: list[RangeSpinBox] = []
         for block in project.blocks:
-            box = _spin(TERRAIN_MIN_M, 10000.0, 1, 10.0, " m")
-            box.setSpecialValueText(NOT_SET)
-            self.terrain.append(box)
             name = f"Block {block.id}" if project.is_multi_block else "Terrain height"
+            box = _spin(1, 10.0, " m", f"{name}: terrain height", key="terrain_height_m",
+                        nullable=True)
+            self.terrain.append(box)
             f.addRow(name, box)
         self.error_label = QLabel()
         self.error_label.setStyleSheet("color: #C00000;")
@@ -215,6 +218,7 @@ class SettingsDialog(QDialog):
                                    | QDialogButtonBox.StandardButton.Cancel)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
+        self.ok_button = buttons.button(QDialogButtonBox.StandardButton.Ok)
 
         columns = QHBoxLayout()
         left, right = QVBoxLayout(), QVBoxLayout()
@@ -234,6 +238,9 @@ class SettingsDialog(QDialog):
         self.preset.currentTextChanged.connect(self._preset_changed)
         self.strip_mode.currentIndexChanged.connect(self._update_enabled)
         self.frame.currentIndexChanged.connect(self._update_enabled)
+        self.numbers = self.findChildren(RangeSpinBox)
+        for box in self.numbers:
+            box.validityChanged.connect(self._update_ok)
         self.load(project)
 
     # ---- project <-> widgets --------------------------------------------------
@@ -287,11 +294,9 @@ class SettingsDialog(QDialog):
         self.est_time_delay.setChecked(delay is True or delay == "block")
         self.time_delay_per_block.setChecked(delay == "block")
         self._multi_block = project.is_multi_block
-        c = self._camera(d)["focal_length_mm"]
-        self.focal.setValue(0.0 if c is None else float(c))
+        self.focal.set_number(self._camera(d)["focal_length_mm"])
         for box, block in zip(self.terrain, project.blocks):
-            th = block.terrain_height_m
-            box.setValue(TERRAIN_MIN_M if th is None else th)
+            box.set_number(block.terrain_height_m)
         self._update_enabled()
 
     @staticmethod
@@ -332,6 +337,20 @@ class SettingsDialog(QDialog):
             b.setEnabled(self.frame.currentData() == "ltp")
         self.time_delay_per_block.setEnabled(self.est_time_delay.isChecked()
                                              and getattr(self, "_multi_block", False))
+        self._update_ok()
+
+    def problems(self) -> list[str]:
+        """Why each enabled number field refuses its value (empty: all are allowed)."""
+        return [p for b in getattr(self, "numbers", []) if b.isEnabled()
+                for p in [b.problem()] if p]
+
+    def _update_ok(self, *_) -> None:
+        """OK only while every enabled field is allowed; the first refusal shown."""
+        if not hasattr(self, "ok_button"):
+            return
+        problems = self.problems()
+        self.ok_button.setEnabled(not problems)
+        self.error_label.setText(problems[0] if problems else "")
 
     def new_data(self) -> dict:
         """The project dictionary with the dialog's values."""
@@ -364,10 +383,10 @@ class SettingsDialog(QDialog):
             nav = target.setdefault("navigation", {})
             if self.nav_unit.isEnabled() and nav.get("format") != "sbet":  # SBET: radians
                 nav["angle_unit"] = self.nav_unit.currentData()
-            if terrain.value() <= TERRAIN_MIN_M:
+            if terrain.number() is None:
                 target.pop("terrain_height_m", None)
             else:
-                target["terrain_height_m"] = terrain.value()
+                target["terrain_height_m"] = terrain.number()
         system = {"shift": self.shift.currentData(), "lever_arm": self.est_lever.isChecked(),
                   "dc": self.est_dc.isChecked(),
                   "boresight_drift": self.est_drift.isChecked(),
@@ -375,7 +394,7 @@ class SettingsDialog(QDialog):
         if system != {k: self._system(d).get(k, False) for k in system}:  # no key for defaults
             d["system"] = {**(d.get("system") if isinstance(d.get("system"), dict) else {}),
                            **system}
-        c = self.focal.value() or None
+        c = self.focal.number()
         if c != self._camera(d)["focal_length_mm"]:
             d.setdefault("camera", {})["focal_length_mm"] = c
         return d
@@ -389,6 +408,9 @@ class SettingsDialog(QDialog):
 
     def validate(self) -> str | None:
         """None when the values make a valid project, else the message."""
+        problems = self.problems()
+        if problems:
+            return problems[0]
         try:
             Project(self.new_data(), self.project.path).validate()
         except InputError as exc:

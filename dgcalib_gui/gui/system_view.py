@@ -98,6 +98,25 @@ def _delay_note(system) -> str:
     return "<p style='color:#555'>" + html.escape("; ".join(parts)) + ".</p>"
 
 
+def _drift_table(drifts) -> str:
+    """Per block, a row per angle: value, ± sigma and unit in cells of their own, none
+    wrapped (a drift read as "+0.0051 ± -0.0051 ± 0.0035" when the cells wrapped)."""
+    rows = []
+    for d in drifts:
+        rows.append(f"<tr><td colspan='5' style='white-space:nowrap'>block "
+                    f"{html.escape(str(d.block))}, over {d.duration_h:.2f} h</td></tr>")
+        for name, v, s, sig in zip(("ex", "ey", "ez"), d.value_deg_per_h,
+                                   d.sigma_deg_per_h, d.significant):
+            b0, b1 = ("<b>", "</b>") if sig else ("", "")
+            rows.append(f"<tr><td>&nbsp;&nbsp;{name}</td>"
+                        f"<td align='right' style='white-space:nowrap'>{b0}"
+                        f"{_num(float(v), 4)}{b1}</td>"
+                        f"<td style='white-space:nowrap'>± {_num(float(s), 4, False)}</td>"
+                        f"<td style='white-space:nowrap'>°/h</td><td>{'*' if sig else ''}</td>"
+                        "</tr>")
+    return "<table cellspacing='0' cellpadding='2'>" + "".join(rows) + "</table>"
+
+
 def not_determinable_texts(result: CalibrationResult) -> list[str]:
     """The "not determinable: <reason>" lines of a result's system calibration."""
     system = result.system
@@ -154,18 +173,8 @@ def system_html(result: CalibrationResult) -> str:
                    "<table cellspacing='0' cellpadding='2'>" + head + "".join(body) + "</table>"
                    + (f"<p>… {more} more in the calibration file</p>" if more > 0 else ""))
     if system.boresight_drift:
-        rows = []
-        for d in system.boresight_drift:
-            cells = "".join(
-                f"<td align='right'>{'<b>' if sig else ''}{_num(float(v), 4)} ± "
-                f"{_num(float(s), 4, False)}{' *</b>' if sig else ''}</td>"
-                for v, s, sig in zip(d.value_deg_per_h, d.sigma_deg_per_h, d.significant))
-            rows.append(f"<tr><td>{html.escape(d.block)}</td>{cells}"
-                        f"<td align='right'>{d.duration_h:.2f} h</td></tr>")
-        out.append(f"<p><b>Boresight drift</b> [°/h] (* significant at {100 * ALPHA:g} %)</p>"
-                   "<table cellspacing='0' cellpadding='2'><tr><th align='left'>block</th>"
-                   "<th>ex</th><th>ey</th><th>ez</th><th>span</th></tr>"
-                   + "".join(rows) + "</table>")
+        out.append(f"<p><b>Boresight drift</b> (* significant at {100 * ALPHA:g} %)</p>"
+                   + _drift_table(system.boresight_drift))
     sc = system.strip_consistency
     if sc is not None:
         if sc.dof > 0:

@@ -30,6 +30,8 @@ from ..io.calibration_file import calibration_to_dict, read_calibration
 from ..io.compare import compare
 from ..io.eo_export import EO_FORMATS, check_project, georef_project, write_eo
 from ..io.report import write_report
+from . import feedback
+from .compare_view import display_names
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
@@ -112,15 +114,16 @@ def current_calibration(w: MainWindow) -> dict | None:
     """The calibration file's content for the current result; None (and a message) if none."""
     out = w.output
     if w.project is None or out is None or out.result is None:
-        w.show_error(w, "No calibration", "Run the calibration first (F5).")
+        feedback.show_notice(w, "No calibration", "run the calibration first (F5)")
         return None
     return calibration_to_dict(out.result, w.project.settings(), w.project.name,
                                (out.data.report.at_only, out.data.report.navigation_only))
 
 
-def _suggest(w: MainWindow, suffix: str) -> str:
+def _suggest(w: MainWindow, suffix: str, kind: str) -> str:
+    """The project's name with ``suffix``, in the folder last used for ``kind``."""
     p = w.project.path
-    return str(p.with_name(p.stem + suffix) if p else Path.cwd() / f"{w.project.name}{suffix}")
+    return feedback.suggest_path(w, kind, (p.stem if p else w.project.name) + suffix)
 
 
 def export_eo_interactive(w: MainWindow) -> Path | None:
@@ -133,7 +136,7 @@ def export_eo_interactive(w: MainWindow) -> Path | None:
     if not opts:
         return None
     fmt = opts["format"]
-    path = w.ask_save_path(w, "Export exterior orientation", _suggest(w, EO_SUFFIX[fmt]),
+    path = w.ask_save_path(w, "Export exterior orientation", _suggest(w, EO_SUFFIX[fmt], "eo"),
                            EO_FILTER[fmt])
     if not path:
         return None
@@ -143,15 +146,15 @@ def export_eo_interactive(w: MainWindow) -> Path | None:
         write_eo(path, run.eo, fmt, comments=[f"calibration: current result of "
                                                f"{w.project.name}"])
     except (InputError, OSError, ValueError, KeyError) as exc:
-        w.show_error(w, "Cannot export the exterior orientation", str(exc))
-        w.log.log(f"cannot export the exterior orientation: {exc}", "error")
+        feedback.show_problem(w, "Cannot export the exterior orientation", str(exc))
         return None
     if run.check is not None:
         for line in run.check.lines():
             w.log.log(line)
     for warning in run.warnings:
         w.log.log(warning, "warning")
-    w.log.log(f"written: {path} ({fmt}, {opts['frame']} frame, {len(run.eo.image_id)} images)")
+    feedback.show_written(w, "Exterior orientation exported", [path], "eo",
+                          f"{fmt}, {opts['frame']} frame, {len(run.eo.image_id)} images")
     return Path(path)
 
 
@@ -160,7 +163,7 @@ def export_report_interactive(w: MainWindow) -> Path | None:
     calib = current_calibration(w)
     if calib is None:
         return None
-    path = w.ask_save_path(w, "Export report", _suggest(w, ".report.html"),
+    path = w.ask_save_path(w, "Export report", _suggest(w, ".report.html", "report"),
                            "HTML (*.html *.htm);;All (*)")
     if not path:
         return None
@@ -178,13 +181,12 @@ def export_report_interactive(w: MainWindow) -> Path | None:
     try:
         write_report(path, calib, w.project, checks, warnings)
     except (InputError, OSError) as exc:
-        w.show_error(w, "Cannot write the report", str(exc))
-        w.log.log(f"cannot write the report: {exc}", "error")
+        feedback.show_problem(w, "Cannot write the report", str(exc))
         return None
     for c in checks:
         for line in c.lines():
             w.log.log(line)
-    w.log.log(f"written: {path}")
+    feedback.show_written(w, "Report exported", [path], "report")
     return Path(path)
 
 
@@ -201,7 +203,7 @@ def compare_interactive(w: MainWindow) -> list[str] | None:
     calib = current_calibration(w)
     if calib is None:
         return None
-    folder = str(w.project.folder) if w.project.path else str(Path.cwd())
+    folder = str(feedback.start_folder(w, "compare", "calibration"))
     path = w.ask_calibration_path(w, folder)
     if not path:
         return None
@@ -209,18 +211,22 @@ def compare_interactive(w: MainWindow) -> list[str] | None:
         other = read_calibration(path)
         cmp = compare(calib, other)
     except (InputError, OSError, ValueError, KeyError, TypeError) as exc:
-        w.show_error(w, "Cannot compare", str(exc))
-        w.log.log(f"cannot compare with {path}: {exc}", "error")
+        feedback.show_problem(w, "Cannot compare", f"{path}: {exc}")
         return None
+    feedback.remember_folder("compare", path)
+    cmp.a_name, cmp.b_name = display_names(w.project.path, path,
+                                           a_default=f"current result of {w.project.name}")
     lines = cmp.lines()
-    w.log.log(f"compare: current result (A) with {path} (B)")
+    w.log.log(f"compare: current result of {w.project.path or w.project.name} (A) with "
+              f"{path} (B)")
     for line in lines:
         w.log.log(line)
     b = boresight_deg(other)
     if b is not None:
         w.angle_plot.set_compare(b, Path(path).name)
         w.actions_["clear_compare"].setEnabled(True)
-    w.show_comparison(w, f"Current result compared with {Path(path).name}", lines)
+    w.show_comparison(w, f"{cmp.a_name} (A, current result) compared with {cmp.b_name} (B)",
+                      cmp, (str(w.project.path or "current result"), str(path)))
     return lines
 
 

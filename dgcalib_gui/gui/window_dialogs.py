@@ -7,6 +7,7 @@ them.
 
 from __future__ import annotations
 
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QFileDialog, QMessageBox, QWidget
 
 from ..io.project import PROJECT_SUFFIX
@@ -63,11 +64,20 @@ class WindowDialogs:
         return path
 
     @classmethod
-    def show_comparison(cls, parent: QWidget, title: str, lines: list[str]) -> None:
-        box = QMessageBox(QMessageBox.Icon.Information, title, lines[-1] if lines else "",
-                          QMessageBox.StandardButton.Ok, parent)
-        box.setDetailedText("\n".join(lines))
-        box.exec()
+    def show_comparison(cls, parent: QWidget, title: str, comparison,
+                        paths: tuple[str, str]) -> None:
+        """The comparison table, beside the window (not modal; one at a time)."""
+        from .compare_view import CompareDialog
+
+        old = getattr(parent, "compare_dialog", None)
+        if old is not None:
+            old.close()
+        dialog = CompareDialog(comparison, (comparison.a_name, comparison.b_name), paths,
+                               title, parent)
+        dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        parent.compare_dialog = dialog
+        dialog.destroyed.connect(lambda *_: setattr(parent, "compare_dialog", None))
+        dialog.show()
 
     @classmethod
     def show_about(cls, parent: QWidget) -> None:

@@ -467,6 +467,8 @@ def key_paths(section: Section, prefix: str = "") -> list[str]:
 
 _ELLIPSOID = (("latitude_deg", -90.0, 90.0), ("longitude_deg", -180.0, 360.0),
               ("height_m", -11000.0, 100000.0))
+#: ``(name, minimum, maximum)`` of each value of an :class:`LtpOrigin` (the GUI's range).
+ELLIPSOID_LIMITS = _ELLIPSOID
 
 
 @dataclass
