@@ -70,11 +70,11 @@ class RangeSpinBox(QDoubleSpinBox):
 
     Signals
     -------
-    validityChanged(bool)
-        The field became valid (True) or refused (False).
+    checked(bool)
+        The typed text was checked: allowed (True) or refused (False); on every change.
     """
 
-    validityChanged = Signal(bool)
+    checked = Signal(bool)
 
     def __init__(self, decimals: int, step: float, suffix: str = "", what: str = "",
                  key: str | None = None, lo: float | None = None, hi: float | None = None,
@@ -98,8 +98,8 @@ class RangeSpinBox(QDoubleSpinBox):
             self.setSpecialValueText(NOT_SET)
         self.setCorrectionMode(QAbstractSpinBox.CorrectionMode.CorrectToPreviousValue)
         self._tip = ""
-        self._valid = True
         self.lineEdit().textChanged.connect(self._update_state)
+        self.valueChanged.connect(self._update_state)  # (Qt sets some texts silently)
         self._update_state()
 
     # ---- the range ------------------------------------------------------------------
@@ -140,7 +140,8 @@ class RangeSpinBox(QDoubleSpinBox):
         lo, hi = self.lo, self.hi
         if (lo is not None and (value <= lo if self.lo_exclusive else value < lo)) or (
                 hi is not None and value > hi):
-            return f"{self.what}: {text} is refused (allowed: {self.allowed_text()})"
+            return (f"{self.what}: {self.textFromValue(value)} is refused (allowed: "
+                    f"{self.allowed_text()})")
         return None
 
     def number(self) -> float | None:
@@ -164,11 +165,11 @@ class RangeSpinBox(QDoubleSpinBox):
 
     def _update_state(self, *_) -> None:
         valid = self.problem() is None
-        self.setStyleSheet("" if valid else REFUSED_STYLE)
+        style = "" if valid else REFUSED_STYLE
+        if self.styleSheet() != style:
+            self.setStyleSheet(style)
         self._show_tip()
-        if valid != self._valid:
-            self._valid = valid
-            self.validityChanged.emit(valid)
+        self.checked.emit(valid)
 
     # ---- Qt's number handling, without the range -------------------------------------
     def validate(self, text: str, pos: int):  # noqa: D102

@@ -240,7 +240,7 @@ class SettingsDialog(QDialog):
         self.frame.currentIndexChanged.connect(self._update_enabled)
         self.numbers = self.findChildren(RangeSpinBox)
         for box in self.numbers:
-            box.validityChanged.connect(self._update_ok)
+            box.checked.connect(self._update_ok)
         self.load(project)
 
     # ---- project <-> widgets --------------------------------------------------
