@@ -17,7 +17,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from PySide6.QtCore import QSettings
-from PySide6.QtGui import QDesktopServices
+from PySide6.QtGui import QColor, QDesktopServices, QPalette
 from pytestqt.qtbot import QtBot
 from test_diagnostics_front_ends import write_project
 
@@ -243,14 +243,15 @@ def test_settings_refusal_keeps_the_value_red_with_the_range(env, qtbot, typed):
     node = schema_number("strips.max_turn_deg")  # the range is the schema's
     assert (box.lo, box.hi, box.lo_exclusive) == (node.minimum, node.maximum,
                                                   node.exclusive_minimum) == (0.0, 180.0, True)
-    assert dialog.ok_button.isEnabled()
+    assert dialog.ok_button.isEnabled() and not any(b.refused_shown() for b in dialog.numbers)
     box.lineEdit().selectAll()
     qtbot.keyClicks(box.lineEdit(), typed)
     assert box.lineEdit().text().startswith(typed)  # every key taken: no 5, no 9
     box.interpretText()  # leaving the field: not reverted, not clamped
     assert box.value() == float(typed)
     assert box.lineEdit().text() == f"{float(typed):.1f} °"
-    assert "#C00000" in box.styleSheet()
+    assert box.palette().color(QPalette.ColorRole.Text) == QColor("#C00000")
+    assert [b.what for b in dialog.numbers if b.refused_shown()] == [box.what]  # only it
     assert "allowed: > 0.0 and <= 180.0 °" in box.toolTip()
     assert f"New strip after a turn of: {float(typed):.1f} is refused" in dialog.error_label.text()
     assert not dialog.ok_button.isEnabled()
@@ -259,8 +260,10 @@ def test_settings_refusal_keeps_the_value_red_with_the_range(env, qtbot, typed):
     assert project.data == before
     box.lineEdit().selectAll()
     qtbot.keyClicks(box.lineEdit(), "45")
-    assert dialog.ok_button.isEnabled() and box.styleSheet() == "" and \
+    assert dialog.ok_button.isEnabled() and not box.refused_shown() and \
         dialog.error_label.text() == ""
+    assert box.palette().color(QPalette.ColorRole.Text) == \
+        dialog.palette().color(QPalette.ColorRole.Text)  # its colours back
     assert dialog.new_data()["strips"]["max_turn_deg"] == 45.0
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 from PySide6.QtCore import QSize, Signal
-from PySide6.QtGui import QValidator
+from PySide6.QtGui import QColor, QPalette, QValidator
 from PySide6.QtWidgets import QAbstractSpinBox, QDoubleSpinBox, QWidget
 
 from ..io.schema import project_schema
@@ -28,7 +28,9 @@ BIG = 1e12
 NOT_SET = "not set"
 #: The value of a "not set" field (Qt's minimum, shown as :data:`NOT_SET`).
 NOT_SET_VALUE = -BIG
-REFUSED_STYLE = "QDoubleSpinBox { color: #C00000; background: #FFE6E6; }"
+#: Text and background of a refused value (a palette, not a style sheet: Qt leaves a
+#: style sheet's colours on the inner line edit after the sheet is removed).
+REFUSED_TEXT, REFUSED_BASE = QColor("#C00000"), QColor("#FFE6E6")
 
 
 def schema_number(path: str) -> Number:
@@ -163,11 +165,20 @@ class RangeSpinBox(QDoubleSpinBox):
         text = "\n".join(t for t in (problem or "", self._tip, allowed) if t)
         super().setToolTip(text)
 
+    def refused_shown(self) -> bool:
+        """The field is drawn as refused (red)."""
+        return self.palette().color(QPalette.ColorRole.Text) == REFUSED_TEXT
+
     def _update_state(self, *_) -> None:
         valid = self.problem() is None
-        style = "" if valid else REFUSED_STYLE
-        if self.styleSheet() != style:
-            self.setStyleSheet(style)
+        if self.refused_shown() == valid:  # drawn otherwise than it is
+            palette = QPalette()  # valid: the parent's colours again
+            if not valid:
+                palette = QPalette(self.palette())
+                for role, color in ((QPalette.ColorRole.Text, REFUSED_TEXT),
+                                    (QPalette.ColorRole.Base, REFUSED_BASE)):
+                    palette.setColor(role, color)
+            self.setPalette(palette)
         self._show_tip()
         self.checked.emit(valid)
 
