@@ -233,8 +233,12 @@ def test_reload_says_so_in_the_bar(env, monkeypatch):
     assert len(msgs) == 1 and msgs[0].level == mb.INFO and msgs[0].text == "reloaded at.txt"
 
 
-@pytest.mark.parametrize("typed", ["-5", "99999", "0"])
-def test_settings_refusal_keeps_the_value_red_with_the_range(env, qtbot, typed):
+def test_settings_refusal_keeps_the_value_red_with_the_range(env, qtbot):
+    for typed in ("-5", "99999", "0"):  # what Qt's spin box made 5, 9 and 30 again
+        _refused(env, qtbot, typed)
+
+
+def _refused(env, qtbot, typed: str) -> None:
     project = env.w.project
     before = copy.deepcopy(project.data)
     dialog = SettingsDialog(project)
@@ -371,3 +375,29 @@ def test_compare_names_a_and_b_by_their_files(env):
     # the same result exported: no significant difference
     assert np.all([not d.significant for d in dialog.comparison.rows])
     dialog.close()
+
+
+def test_eo_export_and_the_project_dialogs_folders(env, monkeypatch):
+    w = env.w
+    eo_dir = env.root / "exports" / "eo"
+    eo_dir.mkdir(parents=True)
+    monkeypatch.setattr(MainWindow, "ask_eo_options", classmethod(
+        lambda cls, parent, has_shifts, unavailable=None:
+        {"format": "csv", "frame": "grid", "apply_shifts": False}))
+    env.answer["path"] = eo_dir / "eo.csv"
+    w.actions_["export_eo"].trigger()
+    assert _listing(eo_dir) == {"eo.csv"}
+    msg = w.message_bar.find("Exterior orientation exported")
+    n_images = len(w.output.data.obs.image_id)
+    assert _bar_files(msg) == ["eo.csv"] and f"(csv, grid frame, {n_images} images)" in msg.text
+    assert feedback.last_folder("eo") == eo_dir
+    # the project's own dialogs start where the last project was opened or saved
+    assert feedback.last_folder("project") == env.project_path.parent
+    folders = []
+    monkeypatch.setattr(MainWindow, "ask_open_path",
+                        classmethod(lambda cls, parent, folder: folders.append(folder) or ""))
+    elsewhere = env.root / "elsewhere"
+    elsewhere.mkdir()
+    feedback.remember_folder("project", elsewhere / "x.dgcal")
+    w.open_dialog()
+    assert folders == [str(elsewhere)]

@@ -40,9 +40,10 @@ def test_most_severe_on_top_stacked_then_queued(bar):
     bar.dismiss(newer_info)
     bar.dismiss(info)
     assert bar.isHidden() and bar.rows == []
+    _each_level_has_its_style_icon_and_tint(bar)
 
 
-def test_each_level_has_its_style_icon_and_tint(bar):
+def _each_level_has_its_style_icon_and_tint(bar):
     style = bar.style()
     want = {mb.INFO: QStyle.StandardPixmap.SP_MessageBoxInformation,
             mb.SUCCESS: QStyle.StandardPixmap.SP_DialogApplyButton,
@@ -63,7 +64,15 @@ def test_each_level_has_its_style_icon_and_tint(bar):
         bar.push(7, "no such level")
 
 
-def test_a_key_replaces_its_message_and_remove_key(bar):
+def test_keys_links_and_expiry(bar):
+    _a_key_replaces_its_message_and_remove_key(bar)
+    bar.clear()
+    _links_call_their_action_and_text_is_escaped(bar)
+    bar.clear()
+    _info_and_success_expire_warnings_stay(bar)
+
+
+def _a_key_replaces_its_message_and_remove_key(bar):
     bar.warning("run 1: 3 warnings", key="run")
     other = bar.info("kept")
     bar.warning("run 2: 1 warning", key="run")
@@ -72,7 +81,7 @@ def test_a_key_replaces_its_message_and_remove_key(bar):
     assert bar.messages() == [other]
 
 
-def test_links_call_their_action_and_text_is_escaped(bar):
+def _links_call_their_action_and_text_is_escaped(bar):
     clicked = []
     msg = bar.success("wrote <a.json> & b", title="Export",
                       links=[("Open file", lambda: clicked.append("file")),
@@ -91,7 +100,7 @@ def test_links_call_their_action_and_text_is_escaped(bar):
     assert bar.text() == "Export: wrote <a.json> & b [Open file] [Open folder]"
 
 
-def test_info_and_success_expire_warnings_stay(bar):
+def _info_and_success_expire_warnings_stay(bar):
     warn = bar.warning("stays")
     ok = bar.success("goes")
     info = bar.info("goes too")

@@ -9,6 +9,7 @@ B's boresight is drawn), not modal.
 
 from __future__ import annotations
 
+import html
 from pathlib import Path
 
 from PySide6.QtCore import Qt
@@ -77,7 +78,8 @@ class CompareDialog(QDialog):
         self.comparison = cmp
         self.names = names
         a, b = names
-        self.header = QLabel(f"<b>A</b>: {a} &nbsp; <b>B</b>: {b} &nbsp; (differences B − A)")
+        self.header = QLabel(f"<b>A</b>: {html.escape(a)} &nbsp; <b>B</b>: {html.escape(b)}"
+                             " &nbsp; (differences B − A)")
         self.header.setToolTip(f"A: {paths[0]}\nB: {paths[1]}")
         self.test_label = QLabel(f"test: {cmp.test}")
         self.test_label.setToolTip(cmp.test)
