@@ -70,6 +70,8 @@ def test_keys_links_and_expiry(bar):
     _links_call_their_action_and_text_is_escaped(bar)
     bar.clear()
     _info_and_success_expire_warnings_stay(bar)
+    bar.clear()
+    _run_warnings_summarised_once_each(bar)
 
 
 def _a_key_replaces_its_message_and_remove_key(bar):
@@ -120,3 +122,24 @@ def _info_and_success_expire_warnings_stay(bar):
     assert late not in bar.shown() and bar.timer_for(late) is None
     bar.expire()
     assert late in bar.messages()
+
+
+def _run_warnings_summarised_once_each(bar):
+    from types import SimpleNamespace
+
+    from dgcalib_gui.core.diagnostics import Diagnostic
+    from dgcalib_gui.gui import feedback
+
+    diag = Diagnostic("strip-gross", "strip 3 is 180.0 deg off the others", "its headings")
+    result = SimpleNamespace(diagnostics=[diag], warnings=["time gap in strip 2", str(diag)])
+    out = SimpleNamespace(result=result, warnings=[], data=SimpleNamespace(
+        report=SimpleNamespace(warnings=["3 AT images without navigation"])))
+    w = SimpleNamespace(message_bar=bar)
+    msg = feedback.show_run_warnings(w, out)
+    # the diagnostic first, each warning once (a diagnostic is also in result.warnings)
+    assert msg.text == f"3 warnings: {diag} …" and msg.title == "Calibration"
+    assert msg.detail.splitlines() == [f"• {diag}", "• 3 AT images without navigation",
+                                       "• time gap in strip 2"]
+    result.warnings, result.diagnostics = [], []
+    out.data.report.warnings = []
+    assert feedback.show_run_warnings(w, out) is None and bar.messages() == []

@@ -211,7 +211,8 @@ def compare_interactive(w: MainWindow) -> list[str] | None:
         other = read_calibration(path)
         cmp = compare(calib, other)
     except (InputError, OSError, ValueError, KeyError, TypeError) as exc:
-        feedback.show_problem(w, "Cannot compare", f"{path}: {exc}")
+        feedback.show_problem(w, "Cannot compare",
+                              str(exc) if str(path) in str(exc) else f"{path}: {exc}")
         return None
     feedback.remember_folder("compare", path)
     cmp.a_name, cmp.b_name = display_names(w.project.path, path,
