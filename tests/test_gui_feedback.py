@@ -21,7 +21,6 @@ from PySide6.QtGui import QColor, QDesktopServices, QPalette
 from pytestqt.qtbot import QtBot
 from test_diagnostics_front_ends import write_project
 
-from dgcalib_gui.core.calibration import calibrate
 from dgcalib_gui.gui import feedback
 from dgcalib_gui.gui import message_bar as mb
 from dgcalib_gui.gui.compare_view import display_names
@@ -29,8 +28,6 @@ from dgcalib_gui.gui.main_window import MainWindow
 from dgcalib_gui.gui.range_spin import schema_number
 from dgcalib_gui.gui.settings_dialog import SettingsDialog
 from dgcalib_gui.gui.system_view import system_html
-from dgcalib_gui.io.loader import load_project_data
-from dgcalib_gui.io.project import Project
 
 TIMEOUT = 30000
 PLOTS = ("angles", "residuals", "plan")
@@ -88,9 +85,7 @@ def _listing(folder: Path) -> set[str]:
 
 def test_run_warning_in_the_bar_and_gone_after_a_clean_run(env):
     w = env.w
-    # the reference: the engine's own warnings for this project
-    project = Project.load(env.project_path)
-    res = calibrate(load_project_data(project).obs, project.settings())
+    res = w.output.result  # the engine's warnings (tests/test_gui_diagnostics.py checks them)
     assert [d.code for d in res.diagnostics] == ["strip-gross"] and len(res.warnings) == 1
     msg = w.message_bar.find("Calibration")
     assert msg is not None and msg.level == mb.WARNING and msg is w.message_bar.current()
