@@ -523,6 +523,8 @@ def test_shortcuts_menu_and_history(env, win):
     undo, redo = w.undo.actions["undo"], w.undo.actions["redo"]
     assert QKeySequence("Ctrl+Z") in undo.shortcuts()
     assert redo.shortcuts()[0] == QKeySequence("Ctrl+Shift+Z")  # the one the menu shows
+    assert w.actions_["undo"] is undo and w.actions_["redo"] is redo
+    assert not undo.icon().isNull() and not redo.icon().isNull()  # resources/icons
     menus = {a.text(): a.menu() for a in w.menuBar().actions() if a.menu()}
     titles = list(menus)
     assert titles.index("&Edit") == titles.index("&File") + 1

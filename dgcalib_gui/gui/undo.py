@@ -290,7 +290,11 @@ class ProjectUndo(QObject):
         first = QKeySequence("Ctrl+Shift+Z")  # shown in the menu; the platform's too
         redo.setShortcuts([first] + [k for k in QKeySequence.keyBindings(
             QKeySequence.StandardKey.Redo) if k != first])
+        from .icons import icon
+
         for a, what in ((undo, "Undo"), (redo, "Redo")):
+            a.setIcon(icon(what.lower()))  # resources/icons/undo.svg, redo.svg
+            w.actions_[what.lower()] = a
             a.setObjectName(f"action_{what.lower()}")
             a.setStatusTip(f"{what} the last edit of the project (strips, images, "
                            "settings, relocated files); it is calibrated again")
