@@ -36,6 +36,7 @@ from . import export as export_mod
 from . import preferences
 from . import use_calibration as use_mod
 from .actions import build_actions
+from .counts import image_counts
 from .data_safety import DataSafety
 from .plots import PlanView, StripSeriesPlot
 from .preferences import app_settings
@@ -425,7 +426,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         b = np.degrees(result.block_angles_rad)
         self.log.log(f"calibrated in {out.elapsed_s:.2f} s: ex {b[0]:.6f}°, ey {b[1]:.6f}°, "
                      f"ez {b[2]:.6f}° ({result.block_n_used} images, "
-                     f"{result.n_outliers} outliers)")
+                     f"{image_counts(result).outliers} outliers)")  # of strips on
         for w in result.warnings:
             self.log.log(w, "warning")
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..core.along_track import along_track_of
 from ..io.svg_plots import direction_legend, direction_octant
+from .plot_stats import StripBoxes, finish_series
 
 N_COLORS = 14  # len(colors._PALETTE); checked in colors.n_colors()
 #: Fig. 6's panels in the strips' own directions (residuals rotated by each strip's course).
@@ -64,6 +65,12 @@ class SeriesData:
     legend: list[tuple[int, str]] = field(default_factory=list)
     #: Panel names when not the plot's own (:data:`TRACK_NAMES`).
     names: tuple[str, ...] | None = None
+    #: (F,) outliers forced into their strip's estimate (``images.include``): own markers.
+    forced: np.ndarray = field(default_factory=lambda: np.zeros(0, np.intp))
+    #: (3, 2) default y range of each panel (:func:`.plot_stats.default_range`); None: auto.
+    y_range: np.ndarray | None = None
+    #: Per-strip box plots (:mod:`.plot_stats`): set above ``DISTRIBUTION_MIN_IMAGES``.
+    boxes: StripBoxes | None = None
 
 
 @dataclass
@@ -78,6 +85,7 @@ class PlanData:
     arrow_strip: np.ndarray  # (A,) strip index
     outlier: np.ndarray      # indices
     excluded: np.ndarray
+    forced: np.ndarray = field(default_factory=lambda: np.zeros(0, np.intp))
 
 
 @dataclass
@@ -256,7 +264,8 @@ def build_plot_data(out) -> PlotData:
         return PlotData(si, n_strips, None, None, None, None, _plan(obs, order, si, none, none))
     si = np.asarray(result.strip_index, np.intp)
     excluded = result.excluded
-    outlier = result.outlier & ~excluded
+    forced = result.outlier & result.included & ~excluded  # own markers, not crosses
+    outlier = result.outlier & ~excluded & ~forced
     points = result.used_in_strip & ~result.outlier
     strip_deg = np.degrees(np.array([s.angles_rad for s in result.strips]).reshape(-1, 3))
     sigma_deg = np.degrees(np.array([s.sigma_rad for s in result.strips]).reshape(-1, 3))
@@ -290,9 +299,19 @@ def build_plot_data(out) -> PlotData:
     track_after = None if after is None else _track_series(
         along_track_of(result, after_system=True), rank, si, n_strips, points, outlier,
         excluded, colour, legend)
-    return PlotData(si, n_strips, angles, angles_time, residuals, after,
-                    _plan(obs, order, si, outlier, excluded),
+    data = PlotData(si, n_strips, angles, angles_time, residuals, after,
+                    replace(_plan(obs, order, si, outlier, excluded),
+                            forced=np.flatnonzero(forced)),
                     replace(residuals, strip_colour=colour, legend=legend),
                     None if after is None else replace(after, strip_colour=colour,
                                                        legend=legend),
                     track, track_after, course)
+    cache: dict = {}  # forced-in markers, default ranges and strip boxes (plot_stats.py)
+    for name in ("angles", "angles_time", "residuals", "residuals_after",
+                 "residuals_by_direction", "residuals_after_by_direction", "residuals_track",
+                 "residuals_track_after"):
+        series = getattr(data, name)
+        if series is not None:
+            setattr(data, name, finish_series(series, si, result.used, result.used_in_strip,
+                                              forced, cache))
+    return data

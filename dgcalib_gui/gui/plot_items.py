@@ -15,7 +15,7 @@ Each item paints through a *layer*: an image of device pixels over its
 ViewBox, drawn again only when its arrays, styles or the view transform
 change, and otherwise copied. :meth:`_ArrayItem.prerender` draws the layer
 before the view paints (the plots do it a few items per event-loop turn, see
-``plots._PrerenderMixin``), so a paint of three panels of 100,000 points
+``plot_prerender.PrerenderMixin``), so a paint of three panels of 100,000 points
 only copies images. Exports (PNG, SVG) draw straight into their painter.
 
 - :class:`StyledPoints`: points with a style index each (strip colour, or

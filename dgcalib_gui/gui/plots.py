@@ -9,7 +9,7 @@ and the drift lines, and :class:`~.plot_items.StyledPoints` markers for
 outliers, excluded images and the selection (every flagged point drawn).
 The point items clip to the view and draw one symbol per pixel into a layer
 of device pixels; after new data or styles a plot draws its layers a few
-per event-loop turn and then paints once (:class:`_PrerenderMixin`), so no
+per event-loop turn and then paints once (:class:`PrerenderMixin`), so no
 turn draws 3 x 100,000 points. Switching a strip on or off restyles the
 points (no new arrays). Picking (hover tooltip, click, double-click) is a
 nearest-point search in pixels over the plot's arrays.
@@ -18,32 +18,27 @@ nearest-point search in pixels over the plot's arrays.
 from __future__ import annotations
 
 import os
-import time
 
 os.environ.setdefault("PYQTGRAPH_QT_LIB", "PySide6")
 
 import numpy as np  # noqa: E402
 import pyqtgraph as pg  # noqa: E402
-from pyqtgraph.graphicsItems.LegendItem import invisibleEye  # noqa: E402
-from pyqtgraph.graphicsItems.ScatterPlotItem import drawSymbol  # noqa: E402
-from PySide6.QtCore import QPoint, QPointF, Qt, QTimer, Signal, Slot  # noqa: E402
+from PySide6.QtCore import QPointF, Qt, Signal  # noqa: E402
 from PySide6.QtGui import QColor, QCursor, QPainter  # noqa: E402
 from PySide6.QtWidgets import QToolTip, QWidget  # noqa: E402
 
 from .colors import (  # noqa: E402
     BLOCK_COLOR,
-    EXCLUDED_COLOR,
-    OUTLIER_COLOR,
-    SELECTED_COLOR,
     n_colors,
     strip_color,
 )
 from .plot_data import PlanData, SeriesData, point_styles, strip_styles  # noqa: E402
 from .plot_items import StyledArrows, StyledLines, StyledPoints, StyledSegments  # noqa: E402
+from .plot_layers import MarkerSample, marker_items, marker_styles  # noqa: E402
+from .plot_prerender import PRERENDER_TURN_S, PrerenderMixin  # noqa: E402, F401
+from .plot_series_view import SeriesViewMixin, _set_markers  # noqa: E402
 
 PICK_RADIUS_PX = 8.0
-#: A turn of drawing layers goes on to the next item while it has taken less than this.
-PRERENDER_TURN_S = 0.006
 _FADED_ALPHA = 50
 #: The other calibration's block lines (Calibration > Compare).
 COMPARE_COLOR = "#7B2CBF"
@@ -163,7 +158,6 @@ class _PickMixin:
 
     def _export_svg_qt(self, path: str) -> None:
         from PySide6.QtCore import QRectF
-        from PySide6.QtGui import QPainter
         from PySide6.QtSvg import QSvgGenerator
 
         rect = self.scene().sceneRect()
@@ -177,64 +171,6 @@ class _PickMixin:
         painter.end()
 
 
-class _PrerenderMixin:
-    """New arrays or styles: the array items' layers drawn a few per event-loop turn.
-
-    Painting 100,000 points in each of three panels at once blocked the event
-    loop for 80 to 130 ms. After :meth:`_prerender_soon` (new data, new styles,
-    the view shown) the view holds its painting (``setUpdatesEnabled(False)``:
-    the screen keeps the last frame), each turn prepares the ranges as a paint
-    would (``prepareForPaint``) and draws layers
-    (:meth:`~.plot_items._ArrayItem.prerender`) while the turn has taken less
-    than ``PRERENDER_TURN_S`` (the 100,000 points of a panel are one item,
-    about 10 ms); after the last the view paints once, copying the layers.
-    A hidden view is left alone until shown. A zoom,
-    pan or resize paints at once (the layers for the new transform drawn in
-    that paint).
-    """
-
-    def _init_prerender(self) -> None:
-        self._prerender_queue: list = []
-        self._prerender_timer = QTimer(self, singleShot=True, interval=0)
-        self._prerender_timer.timeout.connect(self._prerender_next)
-
-    def _layered_items(self) -> list[list]:
-        """Per panel, the items drawn through layers."""
-        raise NotImplementedError
-
-    def _prerender_soon(self) -> None:
-        if not self.isVisible():
-            return
-        if not self._prerender_queue:
-            self.setUpdatesEnabled(False)
-        self._prerender_queue = [item for panel in self._layered_items() for item in panel]
-        self._prerender_timer.start()
-
-    def showEvent(self, event) -> None:  # noqa: N802 (Qt override)
-        """Shown (a tab switched to it): its layers drawn in turns, then one paint."""
-        super().showEvent(event)
-        self._prerender_soon()
-
-    def prerender_pending(self) -> bool:
-        """Layers still to draw before the view paints again."""
-        return bool(self._prerender_queue)
-
-    @Slot()
-    def _prerender_next(self) -> None:
-        if self._prerender_queue:
-            t0 = time.perf_counter()
-            self.scene().prepareForPaint()  # auto range, view matrices: as the paint does
-            # items in turn until the turn has taken PRERENDER_TURN_S (one at least)
-            while self._prerender_queue:
-                self._prerender_queue.pop(0).prerender(self)
-                if time.perf_counter() - t0 > PRERENDER_TURN_S:
-                    break
-        if self._prerender_queue:
-            self._prerender_timer.start()
-        else:
-            self.setUpdatesEnabled(True)  # one paint of the whole view
-
-
 def _point_styles(size: float = 6.0) -> list[tuple[QColor, QColor]]:
     """Faded strip colours (styles 0..n-1), then the full ones (n..2n-1)."""
     full = [strip_color(c) for c in range(n_colors())]
@@ -246,43 +182,7 @@ def _strip_pens(width: float, style=Qt.PenStyle.SolidLine) -> list:
     return [pg.mkPen(strip_color(c), width=width, style=style) for c in range(n_colors())]
 
 
-class _MarkerSample(pg.ItemSample):
-    """The legend's swatch of a marker item: its symbol (clicking hides or shows the item)."""
-
-    def paint(self, p, *args) -> None:
-        if not self.item.isVisible():
-            p.drawPixmap(QPoint(1, 1), invisibleEye.qicon.pixmap(18, 18))
-            return
-        symbol, size, pen, brush = self.item.specs[0]
-        p.setRenderHint(QPainter.RenderHint.Antialiasing)
-        p.translate(10, 10)
-        drawSymbol(p, symbol, size, pen, brush)
-
-
-def _marker_items(panel: pg.PlotItem) -> tuple[StyledPoints, StyledPoints, StyledPoints]:
-    """Outlier crosses, excluded-image circles and the selection ring: every point drawn."""
-    outliers = StyledPoints([(QColor(OUTLIER_COLOR), QColor(OUTLIER_COLOR))], size=11,
-                            symbol="x", pen_width=2.2, thin=False)
-    excluded = StyledPoints([(None, QColor(EXCLUDED_COLOR))], size=8, symbol="o",
-                            pen_width=1.5, thin=False)
-    selected = StyledPoints([(None, QColor(SELECTED_COLOR))], size=16, symbol="o",
-                            pen_width=2.5, thin=False)
-    for item in (excluded, outliers, selected):
-        item.setZValue(10)
-        panel.addItem(item)
-    return outliers, excluded, selected
-
-
-def _set_if_changed(item: StyledPoints, x: np.ndarray, y: np.ndarray) -> None:
-    """``setData`` unless the item shows these values already (a toggle keeps most)."""
-    ox, oy = item.getData()
-    if ox is not None and np.array_equal(ox, x, equal_nan=True) and \
-            np.array_equal(oy, y, equal_nan=True):
-        return
-    item.setData(x, y)
-
-
-class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
+class StripSeriesPlot(SeriesViewMixin, PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
     """Per-image values along the strips, one stacked panel per component.
 
     Used for the paper's Fig. 5 (ex, ey, ez in degrees, with the block
@@ -290,7 +190,8 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
     dU in metres, with the strip means s_x, s_y, s_z). Per panel: one
     :class:`StyledPoints` for every strip point (style = strip colour, faded
     when the strip is off), one :class:`StyledSegments` each for the strip
-    means and their sigmas, and the marker items.
+    means and their sigmas, and the marker items; above a few thousand images
+    the strips' box plots instead of the points (:mod:`.plot_series_view`).
     """
 
     imageClicked = Signal(int)
@@ -303,6 +204,7 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
         self.show_block = show_block
         self.ci.setContentsMargins(4, 4, 4, 4)
         self.addLabel(title, row=0, col=0, size="11pt", bold=True)
+        self._init_views(legend_row=1)  # the legend: a row above the panels
         self.panels: list[pg.PlotItem] = []
         self.points: list[StyledPoints] = []
         self.means: list[StyledSegments] = []
@@ -317,7 +219,7 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
         self._strip_index = np.zeros(0, np.intp)
         styles = _point_styles()
         for k, name in enumerate(names):
-            p = self.addPlot(row=k + 1, col=0)
+            p = self.addPlot(row=k + 2, col=0)
             p.showGrid(x=True, y=True, alpha=0.25)
             p.setLabel("left", f"{name} [{unit}]")
             p.getAxis("left").enableAutoSIPrefix(False)
@@ -331,19 +233,12 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
             for z, item in enumerate((sigma, mean, points, line)):
                 item.setZValue(z + 1)
                 p.addItem(item)
-            o, e, s = _marker_items(p)
-            if k == 0:
-                legend = p.addLegend(offset=(-8, 4), labelTextSize="8pt", colCount=2)
-                legend.addItem(_MarkerSample(o), "outlier")
-                legend.addItem(_MarkerSample(e), "excluded")
+            o, e, s = self._add_panel_views(p, k)
             self.outlier_items.append(o)
             self.excluded_items.append(e)
             self.selected_items.append(s)
             block = pg.InfiniteLine(angle=0, pen=pg.mkPen(BLOCK_COLOR, width=1.5,
-                                                          style=Qt.PenStyle.DashDotLine),
-                                    label="", labelOpts={"position": 0.01, "color": BLOCK_COLOR,
-                                                         "fill": (255, 255, 255, 210),
-                                                         "anchors": [(0, 1), (0, 1)]})
+                                                          style=Qt.PenStyle.DashDotLine))
             block.setVisible(False)
             block.setZValue(5)
             p.addItem(block)
@@ -364,11 +259,14 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
         self._legend_entries: list[tuple[int, str]] = []
         self.set_x_label("image (in flight order)")
         self._init_pick()
+        self._init_legend()
         self._init_prerender()
 
     def _layered_items(self) -> list[list]:
-        return [[self.sigmas[k], self.means[k], self.points[k], self.lines[k],
-                 self.excluded_items[k], self.outlier_items[k]] for k in range(len(self.panels))]
+        return [[self.sigmas[k], self.means[k], self.boxes[k], self.points[k], self.lines[k],
+                 self.excluded_items[k], self.forced_items[k], self.outlier_items[k],
+                 self.edge_items[k], self.edge_marker_items[k]]
+                for k in range(len(self.panels))]
 
     def _pick_panels(self) -> list[pg.PlotItem]:
         return self.panels
@@ -398,7 +296,7 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
         for colour, text in entries:
             c = strip_color(colour)
             item = StyledPoints([(c, c.darker(130))], size=8)  # the swatch only, not plotted
-            legend.addItem(_MarkerSample(item), text)
+            legend.addItem(MarkerSample(item), text)
             self._legend_items.append(item)
         self._legend_entries = list(entries)
 
@@ -413,51 +311,57 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
     def clear_data(self) -> None:
         for k in range(len(self.panels)):
             self.points[k].setData([], [], [])
+            self.boxes[k].setData([], [], [], [], [], [], [], [])
             for item in (self.means[k], self.sigmas[k], self.lines[k]):
                 item.setData([], [], [], [])
-            for item in (self.outlier_items[k], self.excluded_items[k], self.selected_items[k]):
+            for item in (self.outlier_items[k], self.excluded_items[k], self.selected_items[k],
+                         self.forced_items[k], self.edge_items[k], self.edge_marker_items[k]):
                 item.setData(*_empty())
             self.block_lines[k].setVisible(False)
+            self._set_block_label(k, None)
         self._set_colour_legend([])
+        self._set_box_entry(False)
         self.data = None
         self._pick_xy = []
+        self.reset_views()  # another project: its own default ranges
 
     def set_series(self, data: SeriesData, strip_index: np.ndarray,
                    strip_enabled: np.ndarray) -> None:
         """Show ready arrays (built in the worker, :mod:`.plot_data`)."""
         self.data = data
         self._strip_index = strip_index
-        x, pts = data.x, data.points
-        style = point_styles(strip_index[pts], strip_enabled, data.strip_colour)
+        x = data.x
         seg_style = strip_styles(data.strip_mean.shape[0], strip_enabled, data.strip_colour)
         self._set_names(data.names or self.names)
         self._set_colour_legend(data.legend)
         lo, hi = data.strip_lo - 0.4 * (data.x_label.startswith("image")), data.strip_hi
         if data.x_label.startswith("image"):
             hi = hi + 0.4
-        self._pick_xy = [(x, data.values[:, k]) for k in range(len(self.panels))]
+        self._select_xy = [(x, data.values[:, k]) for k in range(len(self.panels))]
         self.set_x_label(data.x_label)
+        self.distribution = data.boxes is not None
+        self._set_box_entry(self.distribution)
         for k in range(len(self.panels)):
-            v = data.values[:, k]
-            self.points[k].setData(x[pts], v[pts], style)
+            self._show_panel(k, data, strip_index, strip_enabled, lo, hi)
             m, sg = data.strip_mean[:, k], data.strip_sigma[:, k]
             ok = np.isfinite(m) & np.isfinite(lo)
             self.means[k].setData(np.where(ok, lo, np.nan), m, hi, m, seg_style)
             self.sigmas[k].setData(np.r_[lo, lo], np.r_[m - sg, m + sg], np.r_[hi, hi],
                                    np.r_[m - sg, m + sg], np.r_[seg_style, seg_style])
+            self.sigmas[k].setVisible(not self.distribution)  # the box shows the spread
             ln = data.lines[k]
             self.lines[k].setData(ln[:, 0], ln[:, 1], ln[:, 2], ln[:, 3])
-            _set_if_changed(self.outlier_items[k], x[data.outlier], v[data.outlier])
-            _set_if_changed(self.excluded_items[k], x[data.excluded], v[data.excluded])
             line = self.block_lines[k]
             block = data.block
             if self.show_block and block is not None and np.isfinite(block[k]):
-                line.setVisible(True)  # first: a hidden label ignores its text
+                line.setVisible(True)
                 line.setValue(float(block[k]))
-                line.label.setFormat(f"block {self.names[k]} = {block[k]:.{self.digits}f}"
-                                     f"{self.unit}")
+                self._set_block_label(k, f"block {self.names[k]} = "
+                                         f"{block[k]:.{self.digits}f}{self.unit}")
             else:
                 line.setVisible(False)
+                self._set_block_label(k, None)
+        self._update_pick()
         self._span_compare()
         self._prerender_soon()
 
@@ -501,12 +405,10 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
         """A strip was switched on or off: restyle (faded points, no mean), no new arrays."""
         if self.data is None:
             return
-        style = point_styles(self._strip_index[self.data.points], strip_enabled,
-                             self.data.strip_colour)
         seg_style = strip_styles(self.data.strip_mean.shape[0], strip_enabled,
                                  self.data.strip_colour)
+        self._restyle_views(np.asarray(strip_enabled, bool))
         for k in range(len(self.panels)):
-            self.points[k].set_styles(style)
             self.means[k].set_styles(seg_style)
             self.sigmas[k].set_styles(np.r_[seg_style, seg_style])
         self._prerender_soon()
@@ -516,11 +418,11 @@ class StripSeriesPlot(_PrerenderMixin, _PickMixin, pg.GraphicsLayoutWidget):
             if i is None or not self._pick_xy:
                 item.setData(*_empty())
             else:
-                x, y = self._pick_xy[k]
+                x, y = self._select_xy[k]  # (drawn or not: a box holds it)
                 item.setData([x[i]], [y[i]])
 
 
-class PlanView(_PrerenderMixin, _PickMixin, pg.PlotWidget):
+class PlanView(PrerenderMixin, _PickMixin, pg.PlotWidget):
     """Projection centres coloured by strip, with arrows for the flight direction."""
 
     imageClicked = Signal(int)
@@ -548,15 +450,19 @@ class PlanView(_PrerenderMixin, _PickMixin, pg.PlotWidget):
                                    lambda key: _arrow(10.0 * key), size=16, pen_width=0.8)
         self.arrows.setZValue(4)
         self.plot_item.addItem(self.arrows)
-        self.outlier_item, self.excluded_item, self.selected_item = _marker_items(self.plot_item)
+        self.outlier_item, self.forced_item, self.excluded_item, self.selected_item = \
+            marker_items(self.plot_item)
         self.legend = self.plot_item.addLegend(offset=(-10, 10), labelTextSize="9pt")
-        self.legend.addItem(_MarkerSample(self.outlier_item), "outlier")
-        self.legend.addItem(_MarkerSample(self.excluded_item), "excluded")
+        for item, text in ((self.outlier_item, "outlier"),
+                           (self.forced_item, "outlier, forced in"),
+                           (self.excluded_item, "excluded")):
+            self.legend.addItem(MarkerSample(item), text)
         self._init_pick()
         self._init_prerender()
 
     def _layered_items(self) -> list[list]:
-        return [[self.lines, self.points, self.arrows, self.excluded_item, self.outlier_item]]
+        return [[self.lines, self.points, self.arrows, self.excluded_item, self.forced_item,
+                 self.outlier_item]]
 
     def _pick_panels(self) -> list[pg.PlotItem]:
         return [self.plot_item]
@@ -572,10 +478,12 @@ class PlanView(_PrerenderMixin, _PickMixin, pg.PlotWidget):
         self.points.setData([], [], [])
         self.lines.setData([], [], [])
         self.arrows.setData([], [], [])
-        for item in (self.outlier_item, self.excluded_item, self.selected_item):
+        for item in (self.outlier_item, self.forced_item, self.excluded_item,
+                     self.selected_item):
             item.setData(*_empty())
         self.data = None
         self._pick_xy = []
+        self.plot_item.enableAutoRange()  # another project: its own extent
 
     def set_plan(self, data: PlanData, strip_index: np.ndarray,
                  strip_enabled: np.ndarray) -> None:
@@ -593,9 +501,14 @@ class PlanView(_PrerenderMixin, _PickMixin, pg.PlotWidget):
         self.lines.setData(np.where(gap, np.nan, x[oi]), np.where(gap, np.nan, y[oi]),
                            np.where(gap, 0, point_styles(strip_index[oi], strip_enabled)))
         self._set_arrows(strip_enabled)
-        _set_if_changed(self.outlier_item, x[data.outlier], y[data.outlier])
-        _set_if_changed(self.excluded_item, x[data.excluded], y[data.excluded])
+        for item, idx in self._marker_sets():
+            _set_markers(item, x[idx], y[idx], marker_styles(idx, strip_index, strip_enabled))
         self._prerender_soon()
+
+    def _marker_sets(self) -> list:
+        d = self.data
+        return [(self.outlier_item, d.outlier), (self.forced_item, d.forced),
+                (self.excluded_item, d.excluded)]
 
     def _set_arrows(self, strip_enabled: np.ndarray) -> None:
         d = self.data
@@ -613,6 +526,8 @@ class PlanView(_PrerenderMixin, _PickMixin, pg.PlotWidget):
         self.lines.set_styles(np.where(o < 0, 0, point_styles(si[oi], strip_enabled)))
         if len(self.data.arrow_strip):
             self.arrows.set_styles(point_styles(self.data.arrow_strip, strip_enabled))
+        for item, idx in self._marker_sets():  # faded in a strip that is off
+            item.set_styles(marker_styles(idx, si, strip_enabled))
         self._prerender_soon()
 
     def select_image(self, i: int | None) -> None:

@@ -31,6 +31,15 @@ from .colors import excluded_icon, outlier_icon, strip_icon
 
 COLUMNS = ("Strip / image", "Images", "Dir", "ex [°]", "ey [°]", "ez [°]")
 FETCH_BATCH = 1000
+#: An image's status (the "Images" column) in full, for its tooltip.
+STATUS_TIPS = {
+    "used": "used in its strip's estimate",
+    "included": "used: forced in (images.include)",
+    "outlier": "outlier: flagged by the rule, not used",
+    "forced in": "outlier, forced in (images.include): used",
+    "excluded": "excluded (images.exclude): not used",
+    "strip off": "its strip is off (strips.disabled): not in the block estimate",
+}
 _ROOT = QModelIndex()
 _TOP = 0  # internalId of a strip row; an image row of strip s has s + 1
 
@@ -504,11 +513,15 @@ class ProjectTreeModel(QAbstractItemModel):
         return "\n".join(lines)
 
     def _image_status(self, i: int) -> str:
+        """A word that fits the column (:data:`STATUS_TIPS` says it in full)."""
         override = self.project.image_override(self.image_id[i]) if self.project else None
         if override == "exclude":
             return "excluded"
+        s = int(self.strip_index[i])
+        if s >= 0 and not self.strip_enabled(s):
+            return "strip off"
         if self.is_outlier(i):
-            return "outlier, forced in" if override == "include" else "outlier"
+            return "forced in" if override == "include" else "outlier"
         return "included" if override == "include" else "used"
 
     def _image_data(self, i: int, col: int, role: int):
@@ -539,7 +552,7 @@ class ProjectTreeModel(QAbstractItemModel):
         lines = [f"Image {self.image_id[i]} (strip {self.strip_ids[s]})"]
         if math.isfinite(self.time_s[i]):
             lines.append(f"time {self.time_s[i]:.3f} s")
-        lines.append(self._image_status(i))
+        lines.append(STATUS_TIPS[self._image_status(i)])
         if self.result is not None:
             a = np.degrees(self.result.angles_rad[i])
             d = self.result.pc_residual_m[i]

@@ -43,6 +43,7 @@ from PySide6.QtWidgets import (
 from ..core.along_track import along_track_components
 from ..core.calibration import CalibrationResult
 from ..core.strips import compass, flight_direction_deg
+from .counts import counts_html, counts_tooltip, image_counts
 from .system_view import system_html, tooltip_for
 
 STRIP_COLUMNS = ("Strip", "On", "Dir", "n", "Used", "ex [°]", "ey [°]", "ez [°]",
@@ -316,6 +317,8 @@ class ResultsPanel(QWidget):
             label.setText("–")
         self.method_label.setText("")
         self.counts_label.setText("No calibration yet: Calibration > Run (F5).")
+        self.counts_label.setToolTip("")
+        self.tabs.setTabText(1, "Blocks")  # (not the previous project's count)
         self.set_diagnostics([])
         self.strip_model.set_strips([])
         self.block_model.setRowCount(0)
@@ -329,12 +332,9 @@ class ResultsPanel(QWidget):
             self.sigma_labels[k].setText(fmt(s[k]))
         self.method_label.setText(f"method {result.method}, frame {result.frame}, "
                                   f"{result.block_n_used} images, outlier k = {result.k:g}")
-        n = result.image_id.shape[0]
-        self.counts_label.setText(
-            f"<b>{n}</b> images matched, <b>{int(result.used.sum())}</b> used, "
-            f"<b style='color:#E41A1C'>{result.n_outliers}</b> outliers, "
-            f"<b>{int(result.excluded.sum())}</b> excluded; unmatched: "
-            f"{len(unmatched[0])} AT only, {len(unmatched[1])} navigation only")
+        counts = image_counts(result)  # strips off counted as such (counts.py)
+        self.counts_label.setText(counts_html(counts, unmatched))
+        self.counts_label.setToolTip(counts_tooltip(counts))
         self.set_diagnostics(getattr(result, "diagnostics", None) or [])
         self._fill_strips(result)
         self._fill_blocks(result)
