@@ -20,8 +20,16 @@ window is shown at 1400x900 (offscreen platform) and a ``QTimer`` ticking every
    rerun by itself, and the benchmark presses Run as the user would).
 
 The longest gap between two ticks is the longest the event loop was blocked
-(reported in ms, the tick interval included). Prints one Markdown table row
-(and ``--json`` the figures as JSON).
+(reported in ms, the tick interval included); ``stall_open_cpu_ms`` (JSON) is the
+largest CPU time of the GUI thread between two ticks while opening: on a busy
+machine the gaps also hold the time other processes had the core. The *angle plot* column says
+how Fig. 5 drew the block: ``boxes`` (the per-strip distribution view above
+``plot_stats.DISTRIBUTION_MIN_IMAGES`` images: box plots, the points beyond
+the whiskers and the markers) or ``points``; a block above that threshold
+drawn as points is an error. Prints one Markdown table row (and ``--json`` the
+figures as JSON). ``--stalls`` also prints to stderr the longest gaps with the
+step of showing the result that ran in them (``MainWindow._apply_*`` and the
+plots' layer turns), to find what blocks.
 """
 
 from __future__ import annotations
@@ -47,8 +55,8 @@ SEED = 7
 TICK_MS = 5
 TIMEOUT_S = float(os.environ.get("BENCH_GUI_TIMEOUT_S", 300))
 HEADER = ("| case | open + calibrate (s) | longest stall (ms) | strip toggle replot (ms) "
-          "| toggle to new result (ms) | stall while toggling (ms) |")
-RULE = "|---|---:|---:|---:|---:|---:|"
+          "| toggle to new result (ms) | stall while toggling (ms) | angle plot |")
+RULE = "|---|---:|---:|---:|---:|---:|---|"
 
 
 def ensure_project(n: int, cache: Path, seed: int = SEED) -> Path:
@@ -58,7 +66,7 @@ def ensure_project(n: int, cache: Path, seed: int = SEED) -> Path:
         what="GUI benchmark block")
 
 
-def measure(project: Path, toggles: int = 3) -> dict:
+def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
     """Open, calibrate and toggle a strip in a shown main window; the figures in ms / s."""
     import pyqtgraph as pg  # noqa: TID251 (a GUI benchmark)
     from PySide6.QtCore import QEventLoop, QLocale, QObject, Qt, QTimer, Slot  # noqa: TID251
@@ -78,17 +86,28 @@ def measure(project: Path, toggles: int = 3) -> dict:
             self.timer.setTimerType(Qt.TimerType.PreciseTimer)
             self.timer.setInterval(TICK_MS)
             self.timer.timeout.connect(self.tick)
+            self.gaps: list[tuple[float, str]] = []  # (with --stalls: every long gap)
             self.reset()
 
         def reset(self) -> None:
             self.last = time.perf_counter()
+            self.last_cpu = time.thread_time()
             self.max_gap = 0.0
+            self.max_cpu = 0.0
+            self.doing = ""
 
         @Slot()
         def tick(self) -> None:
-            now = time.perf_counter()
+            now, cpu = time.perf_counter(), time.thread_time()
             self.max_gap = max(self.max_gap, now - self.last)
-            self.last = now
+            # the GUI thread's own CPU time in the gap: without the time another
+            # process had the core (a loaded machine) or another thread the GIL
+            self.max_cpu = max(self.max_cpu, cpu - self.last_cpu)
+            if stalls and now - self.last > 0.03:
+                self.gaps.append((now - self.last, f"(cpu {1000 * (cpu - self.last_cpu):.0f} "
+                                                   f"ms) " + (self.doing or "?")))
+            self.doing = ""
+            self.last, self.last_cpu = now, cpu
 
     # the end of each paint of a plot view (every item of the visible plot drawn):
     # "the plots are drawn"
@@ -129,6 +148,17 @@ def measure(project: Path, toggles: int = 3) -> dict:
     from dgcalib_gui.gui.app import garbage_collected_in_gui_thread
 
     collector = garbage_collected_in_gui_thread()  # noqa: F841 - as dgcalib-gui runs it
+    if stalls:  # the plots' layer turns (before the window connects its timers)
+        from dgcalib_gui.gui import plot_prerender
+
+        layers = plot_prerender.PrerenderMixin._prerender_next
+
+        def timed_layers(self):
+            t = time.perf_counter()
+            layers(self)
+            ms = 1000 * (time.perf_counter() - t)
+            meter.doing += f"layers({type(self).__name__}) {ms:.0f}ms; "
+        plot_prerender.PrerenderMixin._prerender_next = timed_layers
     window = MainWindow(remember_layout=False)
     window.ask_save_changes = lambda *a: "discard"
     window.show_error = lambda *a, **k: results.append(("error", a[2] if len(a) > 2 else a))
@@ -142,6 +172,39 @@ def measure(project: Path, toggles: int = 3) -> dict:
     window.resize(1400, 900)
     window.show()
     meter = Meter()
+    if stalls:  # name what ran in each long gap
+        def named(obj, name, label):
+            original = getattr(obj, name)
+
+            def wrapper(*a, **k):
+                t = time.perf_counter()
+                r = original(*a, **k)
+                meter.doing += f"{label} {1000 * (time.perf_counter() - t):.0f}ms; "
+                return r
+            setattr(obj, name, wrapper)
+
+        for name in ("_apply_tree_and_log", "_apply_results_panel", "_apply_plots",
+                     "_apply_done", "_on_result"):
+            named(window, name, name)
+        import gc
+
+        gc_start = {}
+
+        def gc_callback(phase, info):
+            if phase == "start":
+                gc_start["t"] = time.perf_counter()
+            elif "t" in gc_start:
+                meter.doing += f"gc {1000 * (time.perf_counter() - gc_start['t']):.0f}ms; "
+        gc.callbacks.append(gc_callback)
+        paint_view = pg.GraphicsView.paintEvent
+
+        def timed_paint(self, *a, **k):
+            t = time.perf_counter()
+            r = paint_view(self, *a, **k)
+            ms = 1000 * (time.perf_counter() - t)
+            meter.doing += f"paint({type(self).__name__}) {ms:.0f}ms; "
+            return r
+        pg.GraphicsView.paintEvent = timed_paint
     meter.timer.start()
     spin_until(lambda: window.isVisible())
 
@@ -164,6 +227,7 @@ def measure(project: Path, toggles: int = 3) -> dict:
     spin_until(result_after(0))
     t_open = settle() - t0
     stall_open = meter.max_gap
+    stall_open_cpu = meter.max_cpu
     if any(isinstance(r, tuple) for r in results):
         raise RuntimeError(f"the GUI reported an error: {results}")
 
@@ -185,7 +249,15 @@ def measure(project: Path, toggles: int = 3) -> dict:
         recal.append(settle() - t)
         stall_toggle = max(stall_toggle, meter.max_gap)
     meter.timer.stop()
+    if stalls:
+        for gap, what in sorted(meter.gaps, reverse=True)[:12]:
+            print(f"stall {1000 * gap:.0f} ms: {what}", file=sys.stderr)
+    from dgcalib_gui.gui.plot_stats import DISTRIBUTION_MIN_IMAGES
+
     n_images = int(window.output.data.obs.image_id.shape[0])
+    view = "boxes" if window.angle_plot.distribution else "points"
+    if n_images > DISTRIBUTION_MIN_IMAGES and view != "boxes":
+        raise RuntimeError(f"{n_images} images drawn as points, not as the strips' boxes")
     window.setWindowModified(False)
     window.close()
     pg.GraphicsView.paintEvent = original_paint
@@ -196,17 +268,20 @@ def measure(project: Path, toggles: int = 3) -> dict:
         "images": n_images,
         "open_calibrate_s": t_open,
         "stall_open_ms": 1000 * stall_open,
+        "stall_open_cpu_ms": 1000 * stall_open_cpu,
         "toggle_replot_ms": 1000 * max(replot),
         "toggle_replot_median_ms": 1000 * statistics.median(replot),
         "toggle_result_ms": 1000 * max(recal),
         "stall_toggle_ms": 1000 * stall_toggle,
+        "angle_plot": view,
     }
 
 
 def row(fig: dict) -> str:
     return (f"| GUI {fig['images']:,} images | {fig['open_calibrate_s']:.2f} "
             f"| {fig['stall_open_ms']:.0f} | {fig['toggle_replot_ms']:.0f} "
-            f"| {fig['toggle_result_ms']:.0f} | {fig['stall_toggle_ms']:.0f} |")
+            f"| {fig['toggle_result_ms']:.0f} | {fig['stall_toggle_ms']:.0f} "
+            f"| {fig['angle_plot']} |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -217,9 +292,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cache", type=Path, default=bench_calibrate.default_cache(),
                    help="folder for the generated block (default ~/.cache/dgcalib-bench)")
     p.add_argument("--json", action="store_true", help="also print the figures as JSON")
+    p.add_argument("--stalls", action="store_true",
+                   help="print the longest gaps and what ran in them (stderr)")
     args = p.parse_args(argv)
     project = ensure_project(args.images, args.cache, args.seed)
-    fig = measure(project, args.toggles)
+    fig = measure(project, args.toggles, args.stalls)
     print(HEADER)
     print(RULE)
     print(row(fig))

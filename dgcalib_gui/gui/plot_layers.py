@@ -34,6 +34,11 @@ FADED_ALPHA = 50
 BOX_FILL_ALPHA = 90
 #: Distance of an edge arrow's centre from the edge of the panel, pixels.
 EDGE_INSET_PX = 7.0
+#: Boxes narrower than this (pixels, typically: hundreds of strips) are drawn in one
+#: neutral colour without outlines: a band of quartiles, whiskers and medians.
+NARROW_BOX_PX = 4.0
+#: The narrow boxes' fill, whisker and median colours.
+BAND_COLORS = ("#7C9CC0", "#A9BED6", "#16324F")
 
 
 def _faded(color: QColor, alpha: int = FADED_ALPHA) -> QColor:
@@ -62,6 +67,10 @@ class StripBoxes(_ArrayItem):
             self._brushes.append(pg.mkBrush(_faded(c, 25 if faded else BOX_FILL_ALPHA)))
             self._median_pens.append(pg.mkPen(_faded(c.darker(160)) if faded else c.darker(160),
                                               width=2.2))
+        fill, whisker, median = (QColor(c) for c in BAND_COLORS)
+        self._band = [(pg.mkBrush(_faded(fill, 40)), pg.mkPen(_faded(whisker, 40), width=1),
+                       pg.mkPen(_faded(median, 60), width=1.5)),
+                      (pg.mkBrush(fill), pg.mkPen(whisker, width=1), pg.mkPen(median, width=1.5))]
         self._box = np.zeros((0, 7))
         self._box_style = np.zeros(0, np.intp)
         self._rects = internals.PrimitiveArray(QRectF, 4)
@@ -87,6 +96,32 @@ class StripBoxes(_ArrayItem):
             return self._box
         return self._box[self._box_style == style]
 
+    def _draw_band(self, p, ok, x0, x1, xc, y1, y3, ym, ylo, yhi) -> None:
+        """Boxes of a few pixels or less: whiskers, boxes and medians in one colour
+        (faded for strips off): the quartiles and medians read as a band along x."""
+        on = self._box_style >= n_colors()
+        for full in (False, True):
+            sel = np.flatnonzero(ok & (on == full))
+            if sel.size == 0:
+                continue
+            brush, whisker, median = self._band[int(full)]
+            self._lines.resize(sel.size)
+            self._lines.ndarray()[:] = np.column_stack([xc[sel], ylo[sel], xc[sel], yhi[sel]])
+            p.setPen(whisker)
+            p.drawLines(*self._lines.drawargs())
+            self._rects.resize(sel.size)
+            r = self._rects.ndarray()
+            r[:, 0] = np.minimum(x0[sel], x1[sel])
+            r[:, 1] = np.minimum(y1[sel], y3[sel])
+            r[:, 2] = np.maximum(np.abs(x1[sel] - x0[sel]), 1.0)
+            r[:, 3] = np.maximum(np.abs(y3[sel] - y1[sel]), 1.0)
+            p.setPen(Qt.PenStyle.NoPen)
+            p.setBrush(brush)
+            p.drawRects(*self._rects.drawargs())
+            self._lines.ndarray()[:] = np.column_stack([x0[sel], ym[sel], x1[sel], ym[sel]])
+            p.setPen(median)
+            p.drawLines(*self._lines.drawargs())
+
     def _draw(self, p: QPainter, dpr: float) -> None:
         box = self._box
         if box.shape[0] == 0:
@@ -99,8 +134,14 @@ class StripBoxes(_ArrayItem):
         _, yhi = self._device(p, box[:, 0], box[:, 6])
         xc = 0.5 * (x0 + x1)
         cap = 0.25 * np.abs(x1 - x0)
+        widths = np.abs(x1 - x0)[ok]
+        narrow = widths.size > 0 and float(np.median(widths)) < NARROW_BOX_PX
         p.save()
         p.resetTransform()
+        if narrow:
+            self._draw_band(p, ok, x0, x1, xc, y1, y3, ym, ylo, yhi)
+            p.restore()
+            return
         for k in np.unique(self._box_style[ok]):
             sel = np.flatnonzero(ok & (self._box_style == k))
             n = sel.size
@@ -139,11 +180,11 @@ class EdgeMarkers(StyledPoints):
     down, in the colour of ``colours[kind]``.
     """
 
-    def __init__(self, colours: list[str], sources: list) -> None:
+    def __init__(self, colours: list[str], sources: list, size: float = 10.0) -> None:
         styles = []
         for c in colours:
             styles += [(QColor(c), QColor(c).darker(150))] * 2
-        super().__init__(styles, size=10, symbol="t1", pen_width=1.0, thin=False)
+        super().__init__(styles, size=size, symbol="t1", pen_width=1.0, thin=False)
         self.specs = [(("t1", "t")[k % 2], size, pen, brush)
                       for k, (_, size, pen, brush) in enumerate(self.specs)]
         self.sources = list(sources)

@@ -40,7 +40,7 @@ TITLE_ROW_PX = 17
 #: Each side of a strip's box is inset by this fraction of the strip's x extent.
 BOX_INSET = 0.08
 #: Colour of the edge arrows of strip points.
-EDGE_POINT_COLOR = "#505050"
+EDGE_POINT_COLOR = "#8A8A8A"
 
 
 class SeriesViewMixin:
@@ -55,6 +55,7 @@ class SeriesViewMixin:
         self._user_range: list[bool] = []
         self._drawn: list[np.ndarray] = []
         self._edge_index: list[np.ndarray] = []
+        self._block_text: list[str | None] = []
         self.distribution = False
 
     def _add_panel_views(self, p, k: int):
@@ -63,7 +64,7 @@ class SeriesViewMixin:
         boxes.setZValue(2.5)
         p.addItem(boxes)
         o, f, e, s = marker_items(p)
-        edge = EdgeMarkers([EDGE_POINT_COLOR], [None])
+        edge = EdgeMarkers([EDGE_POINT_COLOR], [None], size=7)
         edge_m = EdgeMarkers([OUTLIER_COLOR, FORCED_COLOR, EXCLUDED_COLOR], [o, f, e])
         for item in (edge, edge_m):
             item.setZValue(11)
@@ -78,6 +79,9 @@ class SeriesViewMixin:
         p.getViewBox().sigRangeChangedManually.connect(lambda *_, k=k: self._zoomed(k))
         if k == 0:
             p.legend = self.legend  # (the colour and compare entries go there too)
+        self._block_text.append(None)
+        self._new_panel = p
+        self._set_block_label(k, None)
         return o, e, s
 
     def _init_legend(self) -> None:
@@ -89,7 +93,7 @@ class SeriesViewMixin:
         self._box_sample = BoxSample(self.boxes[0])
         self._box_entry = False
         for layer, text in ((self.outlier_layer, "outlier"),
-                            (self.forced_layer, "outlier, forced in"),
+                            (self.forced_layer, "forced in"),
                             (self.excluded_layer, "excluded")):
             self.legend.addItem(MarkerSample(layer), text)
         self.legend.addItem(EdgeSample(self.edge_items[0]), "off the scale")
@@ -107,8 +111,7 @@ class SeriesViewMixin:
         if shown == self._box_entry:
             return
         if shown:
-            self.legend.addItem(self._box_sample, "strip: median, quartiles, whiskers "
-                                                  "(1.5 IQR); points beyond")
+            self.legend.addItem(self._box_sample, "strip box: quartiles, median, 1.5 IQR")
         else:
             self.legend.removeItem(self.boxes[0])
         self._box_entry = shown
@@ -187,19 +190,23 @@ class SeriesViewMixin:
                 items[k].set_styles(marker_styles(idx, si, enabled))
 
     def _set_block_label(self, k: int, text: str | None) -> None:
-        """The block value as the panel's title: above its data, never over it."""
-        p = self.panels[k]
-        if text is None:
-            p.setTitle(None)
+        """The block value as the panel's title: above its data, never over it.
+
+        The row is there from the start, empty without a value: showing a value
+        changes no panel's geometry (the layers drawn ahead stay valid)."""
+        if not self.show_block:
             return
-        p.setTitle(text, size="8pt", color=BLOCK_COLOR, justify="right")
+        p = self.panels[k] if k < len(self.panels) else self._new_panel
+        if self._block_text[k] == text and k < len(self.panels):
+            return  # (setHtml costs 2 ms a label)
+        self._block_text[k] = text
+        p.setTitle(text or "", size="8pt", color=BLOCK_COLOR, justify="right")
         p.layout.setRowFixedHeight(0, TITLE_ROW_PX)
         p.titleLabel.setMaximumHeight(TITLE_ROW_PX)
 
     def block_label(self, k: int) -> str | None:
-        """The block label of panel ``k`` as shown (None when hidden; tests)."""
-        label = self.panels[k].titleLabel
-        return label.text if label.isVisible() else None
+        """The block label of panel ``k`` as shown (None when there is none; tests)."""
+        return self._block_text[k] if self.show_block else None
 
     def _update_pick(self) -> None:
         """Only what is drawn can be picked: points (or fliers), the markers shown."""
