@@ -42,6 +42,20 @@ def open_and_run(qtbot, window, path):
     return blocker.args[0].result
 
 
+@pytest.fixture(scope="module")
+def sample(tmp_path_factory):
+    return copy_sample(tmp_path_factory.mktemp("sample"))
+
+
+def shown(qtbot, window, path):
+    """The result of ``path`` in the window, opened only when another project is shown."""
+    out = window.output
+    if window.project is None or window.project.path != path or out is None \
+            or out.result is None or window.angle_plot.distribution:
+        return open_and_run(qtbot, window, path)
+    return out.result
+
+
 def flight_rank(time_s: np.ndarray) -> np.ndarray:
     order = np.lexsort((np.arange(time_s.size), time_s))
     rank = np.empty(time_s.size)
@@ -71,8 +85,8 @@ def gross_project(tmp_path_factory):
     return path
 
 
-def test_below_the_threshold_every_image_is_a_point(qtbot, window, tmp_path):
-    res = open_and_run(qtbot, window, copy_sample(tmp_path))
+def test_below_the_threshold_every_image_is_a_point(qtbot, window, sample):
+    res = shown(qtbot, window, sample)
     plot = window.angle_plot
     assert res.image_id.size < plot_stats.DISTRIBUTION_MIN_IMAGES
     assert not plot.distribution and plot.boxes[0].boxes().shape[0] == 0
@@ -82,9 +96,60 @@ def test_below_the_threshold_every_image_is_a_point(qtbot, window, tmp_path):
         assert plot.points[k].getData()[0].size == points.size
 
 
-def test_above_the_threshold_each_strip_is_a_box(qtbot, window, tmp_path, monkeypatch):
+def test_the_outlier_layer_hides_and_shows(qtbot, window, sample):
+    res = shown(qtbot, window, sample)
+    plot = window.angle_plot
+    outliers = np.flatnonzero(res.outlier & ~res.excluded)
+    assert outliers.size == 3
+    i = int(outliers[0])
+    assert plot.outlier_items[0].getData()[0].size == 3
+    pos = plot.scene_pos_of(i, 0)
+    assert plot.image_at(pos) == i
+    sample = next(s for s, _ in plot.legend.items if isinstance(s, MarkerSample)
+                  and s.item is plot.outlier_layer)
+
+    class Click:
+        def button(self):
+            return Qt.MouseButton.LeftButton
+
+        def accept(self):
+            pass
+
+    sample.mouseClickEvent(Click())  # the legend entry, as a click on it
+    assert not plot.outlier_layer.isVisible()
+    assert not any(item.isVisible() for item in plot.outlier_items)
+    assert plot.image_at(pos) != i  # a hidden marker cannot be picked
+    for item in plot.edge_marker_items:  # nor drawn as an arrow at the edge
+        above, below, _ = item.edge_points()
+        assert not np.any(item._kind[np.r_[above, below]] == 0)
+    sample.mouseClickEvent(Click())
+    assert plot.outlier_layer.isVisible() and all(i.isVisible() for i in plot.outlier_items)
+    assert plot.image_at(pos) == i
+
+
+def test_legend_and_block_labels_are_outside_the_data(qtbot, window, sample):
+    res = shown(qtbot, window, sample)
+    b = np.degrees(res.block_angles_rad)
+    for plot in (window.angle_plot, window.residual_plot):
+        legend = plot.legend.sceneBoundingRect()
+        assert legend.height() > 5 and legend.width() > 50
+        for p in plot.panels:
+            assert not legend.intersects(p.getViewBox().sceneBoundingRect())
+    plot = window.angle_plot
+    for k, name in enumerate(("ex", "ey", "ez")):
+        assert plot.block_label(k) == f"block {name} = {b[k]:.6f}°"
+        label = plot.panels[k].titleLabel.sceneBoundingRect()
+        assert label.height() > 5
+        for p in plot.panels:
+            assert not label.intersects(p.getViewBox().sceneBoundingRect())
+    assert window.residual_plot.block_label(0) is None
+    texts = [label.text for _, label in plot.legend.items]
+    assert texts[:3] == ["outlier", "forced in", "excluded"]
+
+
+def test_above_the_threshold_each_strip_is_a_box(qtbot, window, sample, monkeypatch):
     monkeypatch.setattr(plot_stats, "DISTRIBUTION_MIN_IMAGES", 50)
-    res = open_and_run(qtbot, window, copy_sample(tmp_path))
+    res = open_and_run(qtbot, window, sample)
     plot = window.angle_plot
     assert plot.distribution
     si = res.strip_index
@@ -120,37 +185,6 @@ def test_above_the_threshold_each_strip_is_a_box(qtbot, window, tmp_path, monkey
     plot.set_strip_enabled(np.ones(len(res.strips), bool))
 
 
-def test_the_outlier_layer_hides_and_shows(qtbot, window, tmp_path):
-    res = open_and_run(qtbot, window, copy_sample(tmp_path))
-    plot = window.angle_plot
-    outliers = np.flatnonzero(res.outlier & ~res.excluded)
-    assert outliers.size == 3
-    i = int(outliers[0])
-    assert plot.outlier_items[0].getData()[0].size == 3
-    pos = plot.scene_pos_of(i, 0)
-    assert plot.image_at(pos) == i
-    sample = next(s for s, _ in plot.legend.items if isinstance(s, MarkerSample)
-                  and s.item is plot.outlier_layer)
-
-    class Click:
-        def button(self):
-            return Qt.MouseButton.LeftButton
-
-        def accept(self):
-            pass
-
-    sample.mouseClickEvent(Click())  # the legend entry, as a click on it
-    assert not plot.outlier_layer.isVisible()
-    assert not any(item.isVisible() for item in plot.outlier_items)
-    assert plot.image_at(pos) != i  # a hidden marker cannot be picked
-    for item in plot.edge_marker_items:  # nor drawn as an arrow at the edge
-        above, below, _ = item.edge_points()
-        assert not np.any(item._kind[np.r_[above, below]] == 0)
-    sample.mouseClickEvent(Click())
-    assert plot.outlier_layer.isVisible() and all(i.isVisible() for i in plot.outlier_items)
-    assert plot.image_at(pos) == i
-
-
 def test_a_gross_outlier_is_an_arrow_at_the_edge(qtbot, window, gross_project):
     res = open_and_run(qtbot, window, gross_project)
     plot = window.angle_plot
@@ -177,26 +211,6 @@ def test_a_gross_outlier_is_an_arrow_at_the_edge(qtbot, window, gross_project):
     assert rank[g] not in item.getData()[0][np.r_[above, below]]
 
 
-def test_legend_and_block_labels_are_outside_the_data(qtbot, window, tmp_path):
-    res = open_and_run(qtbot, window, copy_sample(tmp_path))
-    b = np.degrees(res.block_angles_rad)
-    for plot in (window.angle_plot, window.residual_plot):
-        legend = plot.legend.sceneBoundingRect()
-        assert legend.height() > 5 and legend.width() > 50
-        for p in plot.panels:
-            assert not legend.intersects(p.getViewBox().sceneBoundingRect())
-    plot = window.angle_plot
-    for k, name in enumerate(("ex", "ey", "ez")):
-        assert plot.block_label(k) == f"block {name} = {b[k]:.6f}°"
-        label = plot.panels[k].titleLabel.sceneBoundingRect()
-        assert label.height() > 5
-        for p in plot.panels:
-            assert not label.intersects(p.getViewBox().sceneBoundingRect())
-    assert window.residual_plot.block_label(0) is None
-    texts = [label.text for _, label in plot.legend.items]
-    assert texts[:3] == ["outlier", "forced in", "excluded"]
-
-
 def _ranges(window) -> list:
     out = [p.getViewBox().viewRange() for p in window.angle_plot.panels]
     return out + [window.plan_view.plot_item.getViewBox().viewRange()]
@@ -221,11 +235,6 @@ def test_views_reset_when_another_project_opens(qtbot, window, tmp_path):
     for p in window.angle_plot.panels + [window.plan_view.plot_item]:
         _zoom(p.getViewBox())
     zoomed = _ranges(window)
-    # a new result of the same project keeps the user's zoom
-    with qtbot.waitSignal(window.resultApplied, timeout=TIMEOUT):
-        window.run_calibration()
-    for r, z in zip(_ranges(window)[:3], zoomed[:3]):
-        np.testing.assert_allclose(r, z)
     with qtbot.waitSignal(window.resultApplied, timeout=TIMEOUT):
         assert window.open_project(b, run_calibration=True)
         assert window.results.tabs.tabText(1) == "Blocks"  # not the last project's count

@@ -36,7 +36,8 @@ class SeriesData:
         x of every image (rank in flight order, or hours since the first image).
     values : (N, 3) ndarray
     points, outlier, excluded : (P,), (O,), (E,) ndarray of int
-        Images drawn as strip points, red crosses, grey circles.
+        Images drawn as strip points (``used_in_strip`` and not flagged), red crosses
+        (outliers not forced in), grey circles (excluded); ``forced`` below.
     strip_lo, strip_hi : (S,) ndarray
         Extent of each strip along x (for its mean and sigma segments).
     strip_mean, strip_sigma : (S, 3) ndarray
