@@ -240,8 +240,17 @@ def test_views_reset_when_another_project_opens(qtbot, window, tmp_path):
         assert window.results.tabs.tabText(1) == "Blocks"  # not the last project's count
     window.tabs.setCurrentIndex(2)
     qtbot.waitUntil(lambda: not window.plan_view.prerender_pending())
+    plan = window.plan_view  # its legend beside the data too
+    assert not plan.legend.sceneBoundingRect().intersects(
+        plan.plot_item.getViewBox().sceneBoundingRect())
+    assert plan.legend.sceneBoundingRect().width() > 50
     window.tabs.setCurrentIndex(0)
     qtbot.waitUntil(lambda: not window.angle_plot.prerender_pending())
-    for got, want, old in zip(_ranges(window), fresh, zoomed):
-        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
-        assert not np.allclose(got, old)
+    got = _ranges(window)
+    for g, want, old in zip(got[:3], fresh[:3], zoomed[:3]):  # the angle panels: exactly
+        np.testing.assert_allclose(g, want, rtol=1e-9, atol=1e-12)
+        assert not np.allclose(g, old)
+    # the plan view (aspect locked: its range also follows when the widget got its size)
+    span = np.ptp(np.asarray(fresh[3]), axis=1)[:, None]
+    assert np.all(np.abs(np.asarray(got[3]) - fresh[3]) < 0.01 * span)
+    assert np.all(np.abs(np.asarray(zoomed[3]) - fresh[3]) > 0.2 * span)

@@ -343,6 +343,16 @@ def header_legend(layout: pg.GraphicsLayout, row: int, columns: int = 6) -> pg.L
     return legend
 
 
+def side_legend(plot: pg.PlotItem) -> pg.LegendItem:
+    """A legend in a column of its own right of ``plot``'s view box: never over data."""
+    legend = pg.LegendItem(offset=None, labelTextSize="8pt", colCount=1, pen=None, brush=None)
+    legend.setSizePolicy(QSizePolicy.Policy.Fixed, QSizePolicy.Policy.Fixed)
+    plot.layout.addItem(legend, 2, 3)
+    plot.layout.setColumnSpacing(2, 6)  # (apart from the view box, not half a pixel over it)
+    plot.layout.setAlignment(legend, Qt.AlignmentFlag.AlignTop)
+    return legend
+
+
 class EdgeSample(pg.ItemSample):
     """The legend's swatch of the edge arrows (not clickable): up and down."""
 

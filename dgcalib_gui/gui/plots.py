@@ -34,7 +34,7 @@ from .colors import (  # noqa: E402
 )
 from .plot_data import PlanData, SeriesData, point_styles, strip_styles  # noqa: E402
 from .plot_items import StyledArrows, StyledLines, StyledPoints, StyledSegments  # noqa: E402
-from .plot_layers import MarkerSample, marker_items, marker_styles  # noqa: E402
+from .plot_layers import MarkerSample, marker_items, marker_styles, side_legend  # noqa: E402
 from .plot_prerender import PRERENDER_TURN_S, PrerenderMixin  # noqa: E402, F401
 from .plot_series_view import SeriesViewMixin, _set_markers  # noqa: E402
 
@@ -452,7 +452,7 @@ class PlanView(PrerenderMixin, _PickMixin, pg.PlotWidget):
         self.plot_item.addItem(self.arrows)
         self.outlier_item, self.forced_item, self.excluded_item, self.selected_item = \
             marker_items(self.plot_item)
-        self.legend = self.plot_item.addLegend(offset=(-10, 10), labelTextSize="9pt")
+        self.legend = side_legend(self.plot_item)  # beside the data, never over it
         for item, text in ((self.outlier_item, "outlier"),
                            (self.forced_item, "outlier, forced in"),
                            (self.excluded_item, "excluded")):
