@@ -194,8 +194,12 @@ def test_a_gross_outlier_is_an_arrow_at_the_edge(qtbot, window, gross_project):
     k = int(np.argmax(np.abs(deg - np.degrees(res.block_angles_rad))))  # the panel it is off in
     used = np.degrees(res.angles_rad[res.used, k])
     y0, y1 = plot.panels[k].getViewBox().viewRange()[1]
-    # the range holds the used images (their 0.5 .. 99.5 % and more), not the gross one
-    assert y0 <= np.quantile(used, 0.005) and y1 >= np.quantile(used, 0.995)
+    # the range: the used images' 0.5 .. 99.5 % (and the block value), 15 % wider each side
+    lo, hi = np.quantile(used, [0.005, 0.995])
+    blk = np.degrees(res.block_angles_rad[k])
+    lo, hi = min(lo, blk), max(hi, blk)
+    np.testing.assert_allclose([y0, y1], [lo - 0.15 * (hi - lo), hi + 0.15 * (hi - lo)],
+                               rtol=0, atol=1e-12)
     assert y1 - y0 < 0.5 * abs(deg[k] - np.median(used))
     assert not y0 <= deg[k] <= y1
     item = plot.edge_marker_items[k]
