@@ -280,7 +280,7 @@ class MarkerSample(pg.ItemSample):
         symbol, size, pen, brush = self.item.specs[-1]  # the full style (a marker's last)
         p.setRenderHint(QPainter.RenderHint.Antialiasing)
         p.translate(10, 10)
-        drawSymbol(p, symbol, min(size, 12), pen, brush)
+        drawSymbol(p, symbol, 10, pen, brush)  # (one size in the legend)
 
 
 class BoxSample(pg.ItemSample):

@@ -39,6 +39,12 @@ from .plot_layers import (
 TITLE_ROW_PX = 17
 #: Each side of a strip's box is inset by this fraction of the strip's x extent.
 BOX_INSET = 0.08
+#: Symbol sizes of the strip points and, in the distribution view, of the fliers.
+POINT_SIZE_PX = 6.0
+FLIER_SIZE_PX = 4.0
+#: Sizes of the outlier, forced-in and excluded markers, and their scale over boxes.
+MARKER_SIZES_PX = (11.0, 11.0, 8.0)
+DENSE_MARKER_SCALE = 0.7
 #: Colour of the edge arrows of strip points.
 EDGE_POINT_COLOR = "#8A8A8A"
 
@@ -133,11 +139,14 @@ class SeriesViewMixin:
                                   boxes.median[:, k], boxes.q3[:, k], boxes.whisker_lo[:, k],
                                   boxes.whisker_hi[:, k], self._box_styles(data, enabled))
         self._drawn[k] = drawn
+        _set_symbol_size(self.points[k], FLIER_SIZE_PX if boxes is not None else POINT_SIZE_PX)
         self.points[k].setData(x[drawn], v[drawn],
                                point_styles(strip_index[drawn], enabled, data.strip_colour))
         kinds = ((self.outlier_items, data.outlier), (self.forced_items, data.forced),
                  (self.excluded_items, data.excluded))
-        for items, idx in kinds:
+        for (items, idx), size in zip(kinds, MARKER_SIZES_PX):
+            # smaller over the boxes of a large block: hundreds of markers
+            _set_symbol_size(items[k], size * (DENSE_MARKER_SCALE if boxes is not None else 1))
             _set_markers(items[k], x[idx], v[idx], marker_styles(idx, strip_index, enabled))
         self._set_edges(k, data)
         self._apply_default_range(k, data)
@@ -228,6 +237,15 @@ class SeriesViewMixin:
     def drawn_images(self, k: int) -> np.ndarray:
         """The images drawn as points in panel ``k`` (all strip points, or the fliers)."""
         return self._drawn[k]
+
+
+def _set_symbol_size(item, size: float) -> None:
+    """Points of another size (the fliers of the distribution view are smaller)."""
+    if item.symbol_size == size:
+        return
+    item.specs = [(symbol, size, pen, brush) for symbol, _, pen, brush in item.specs]
+    item.symbol_size = item.pad_px = size
+    item.set_styles(item.styles())  # drawn again
 
 
 def _set_markers(item, x: np.ndarray, y: np.ndarray, style: np.ndarray) -> None:
