@@ -95,6 +95,10 @@ def test_a_strip_off_is_counted_and_its_outlier_faded(qtbot, window):
     index = model.index_of_image(i, 1)
     assert index.data() == "strip off"
     assert "its strip is off" in index.data(Qt.ItemDataRole.ToolTipRole)
+    strip_row = model.strip_index_of(s, 1)
+    assert strip_row.data() == "14 off"  # not "14/14": none is in the block estimate
+    assert "none in the block estimate" in strip_row.data(Qt.ItemDataRole.ToolTipRole)
+    assert model.strip_index_of((s + 1) % 9, 1).data().endswith("/14")
     # on again: counted as before
     wait_result(qtbot, window, lambda: model.setData(model.strip_index_of(s),
                                                      Qt.CheckState.Checked, CHECK))

@@ -469,6 +469,8 @@ class ProjectTreeModel(QAbstractItemModel):
                 return f"Strip {self.strip_label(s)}"
             if col == 1:
                 n = self.members[s].size
+                if not self.strip_enabled(s):
+                    return f"{n} off"  # none of them in the block estimate
                 return f"{res.n_used}/{n}" if res is not None else str(n)
             if col == 2:
                 return compass(self._direction_deg(s)) if self.heading_deg.size else ""
@@ -505,7 +507,8 @@ class ProjectTreeModel(QAbstractItemModel):
         if self.result is not None:
             st = self.result.strips[s]
             a, sg = np.degrees(st.angles_rad), np.degrees(st.sigma_rad)
-            lines.append(f"{st.n_used} used")
+            lines.append(f"{st.n_used} used in its own estimate" + (
+                "" if self.strip_enabled(s) else ", none in the block estimate"))
             lines += [f"{name} = {_fmt(a[k])} ± {_fmt(sg[k])}°"
                       for k, name in enumerate(("ex", "ey", "ez"))]
             pc = st.pc_mean_m
