@@ -10,6 +10,8 @@
   (outliers, forced-in outliers, excluded images) in every panel of a plot.
 - :func:`marker_items`: the marker items of a panel, each with a full style
   (strip on) and a faded one (strip off).
+- The legends beside or above the data (:func:`header_legend`, :func:`side_legend`);
+  the plan view's arrow heads (:func:`_arrow`) and plain-number axes (:class:`PlainAxis`).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import pyqtgraph as pg
 from pyqtgraph.graphicsItems.LegendItem import invisibleEye
 from pyqtgraph.graphicsItems.ScatterPlotItem import drawSymbol
 from pyqtgraph.Qt import internals
-from PySide6.QtCore import QLineF, QPoint, QRectF, Qt
+from PySide6.QtCore import QLineF, QPoint, QPointF, QRectF, Qt
 from PySide6.QtGui import QColor, QPainter
 from PySide6.QtWidgets import QSizePolicy
 
@@ -370,3 +372,28 @@ class EdgeSample(pg.ItemSample):
 
     def mouseClickEvent(self, event) -> None:  # noqa: N802
         event.accept()
+
+
+_ARROWS: dict[int, object] = {}
+
+
+def _arrow(angle_deg: float):
+    """An arrow-head symbol pointing at ``angle_deg`` (counter-clockwise from +x), 10° steps."""
+    from PySide6.QtGui import QPainterPath, QPolygonF, QTransform
+
+    key = int(round(angle_deg / 10.0)) % 36
+    if key not in _ARROWS:
+        path = QPainterPath()
+        path.addPolygon(QPolygonF([QPointF(0.5, 0), QPointF(-0.5, 0.32), QPointF(-0.25, 0),
+                                   QPointF(-0.5, -0.32), QPointF(0.5, 0)]))
+        # symbols are drawn with y down: turn clockwise by -angle to point up-screen
+        _ARROWS[key] = QTransform().rotate(-10.0 * key).map(path)
+    return _ARROWS[key]
+
+
+class PlainAxis(pg.AxisItem):
+    """Tick labels as plain numbers (608000, 6567000), never 6.567e+06."""
+
+    def tickStrings(self, values, scale, spacing):  # noqa: N802 (pyqtgraph override)
+        digits = max(0, int(np.ceil(-np.log10(spacing * scale)))) if spacing > 0 else 0
+        return [f"{v * scale:.{digits}f}" for v in values]

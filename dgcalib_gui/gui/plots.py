@@ -34,7 +34,14 @@ from .colors import (  # noqa: E402
 )
 from .plot_data import PlanData, SeriesData, point_styles, strip_styles  # noqa: E402
 from .plot_items import StyledArrows, StyledLines, StyledPoints, StyledSegments  # noqa: E402
-from .plot_layers import MarkerSample, marker_items, marker_styles, side_legend  # noqa: E402
+from .plot_layers import (  # noqa: E402
+    MarkerSample,
+    PlainAxis,
+    _arrow,
+    marker_items,
+    marker_styles,
+    side_legend,
+)
 from .plot_prerender import PRERENDER_TURN_S, PrerenderMixin  # noqa: E402, F401
 from .plot_series_view import SeriesViewMixin, _set_markers  # noqa: E402
 
@@ -44,31 +51,6 @@ _FADED_ALPHA = 50
 COMPARE_COLOR = "#7B2CBF"
 
 pg.setConfigOptions(antialias=True, background="w", foreground="k")
-
-
-_ARROWS: dict[int, object] = {}
-
-
-def _arrow(angle_deg: float):
-    """An arrow-head symbol pointing at ``angle_deg`` (counter-clockwise from +x), 10° steps."""
-    from PySide6.QtGui import QPainterPath, QPolygonF, QTransform
-
-    key = int(round(angle_deg / 10.0)) % 36
-    if key not in _ARROWS:
-        path = QPainterPath()
-        path.addPolygon(QPolygonF([QPointF(0.5, 0), QPointF(-0.5, 0.32), QPointF(-0.25, 0),
-                                   QPointF(-0.5, -0.32), QPointF(0.5, 0)]))
-        # symbols are drawn with y down: turn clockwise by -angle to point up-screen
-        _ARROWS[key] = QTransform().rotate(-10.0 * key).map(path)
-    return _ARROWS[key]
-
-
-class PlainAxis(pg.AxisItem):
-    """Tick labels as plain numbers (608000, 6567000), never 6.567e+06."""
-
-    def tickStrings(self, values, scale, spacing):  # noqa: N802 (pyqtgraph override)
-        digits = max(0, int(np.ceil(-np.log10(spacing * scale)))) if spacing > 0 else 0
-        return [f"{v * scale:.{digits}f}" for v in values]
 
 
 def _empty() -> tuple[np.ndarray, np.ndarray]:
