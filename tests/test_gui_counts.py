@@ -27,6 +27,7 @@ def window(qapp, tmp_path_factory):
     w.ask_save_changes = lambda *a: "discard"
     w.errors = []
     w.show_error = lambda *a, **k: w.errors.append(a)
+    w.rerun_timer.setInterval(0)  # (the edits' debounce is not what these tests are about)
     w.resize(1400, 900)
     w.show()
     w.project_path = copy_sample(tmp_path_factory.mktemp("counts"))
