@@ -30,6 +30,7 @@ from dgcalib_gui.simulation.trajectory import (  # noqa: E402
 DELAY_S = 0.0025
 #: One event after the trajectory end: reported and left out, not extrapolated.
 LATE_EVENT = ("99001", 10.0)
+LATE_OFFSET_ERROR_S = 0.030  # late_events.dgcal: its time_offset_s this much too small
 
 
 def make(folder: Path) -> None:
@@ -58,6 +59,14 @@ def make(folder: Path) -> None:
     }
     (folder / "project.dgcal").write_text(json.dumps(project, indent=2) + "\n",
                                           encoding="utf-8", newline="\n")
+    # the same flight with the event times taken LATE_OFFSET_ERROR_S off (a wrong
+    # time_offset_s): the time-delay diagnostic names it (the README's screenshot)
+    late = json.loads(json.dumps(project))
+    late["name"] = ("Fredrikstad 1:2000, SBET trajectory, events "
+                    f"{1000 * LATE_OFFSET_ERROR_S:.0f} ms late (simulated)")
+    late["navigation"]["time_offset_s"] = round(DELAY_S - LATE_OFFSET_ERROR_S, 6)
+    (folder / "late_events.dgcal").write_text(json.dumps(late, indent=2) + "\n",
+                                              encoding="utf-8", newline="\n")
     rec = ts.records
     w = np.degrees(rec["wander_angle"])
     shifts = "\n".join(
@@ -94,6 +103,12 @@ A short calibration block over the Fredrikstad test field flown as a continuous
 
 `dgcalib events project.dgcal -o nav.txt` writes the navigation interpolated at
 the events (cubic Hermite positions with the SBET velocities, slerp attitudes).
+
+`late_events.dgcal` is the same flight with `navigation.time_offset_s`
+{DELAY_S - LATE_OFFSET_ERROR_S:.4f} s instead of {DELAY_S} s: the exposures are
+{1000 * LATE_OFFSET_ERROR_S:.0f} ms after the times it gives. Calibrated as it is, the
+`time-delay` diagnostic names the delay from the strips' along-track residuals and
+what to set; with `system.time_delay: true` and `system.shift: "common"` it is estimated.
 
 ## Calibration (truth)
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -380,7 +381,7 @@ def test_sample_project_regenerates_and_calibrates(tmp_path):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     mod.make(tmp_path)
-    for name in ("events.txt", "at_eo.txt", "project.dgcal", "README.md"):
+    for name in ("events.txt", "at_eo.txt", "project.dgcal", "late_events.dgcal", "README.md"):
         assert (tmp_path / name).read_bytes() == (SAMPLE / name).read_bytes(), name
     # The binary trajectory to the last few bits: the engine's ECEF-to-geodetic
     # may round differently between versions (heights of the committed file
@@ -399,3 +400,18 @@ def test_sample_project_regenerates_and_calibrates(tmp_path):
     result = calibrate(data.obs, project.settings())
     assert np.degrees(result.block_angles_rad) == pytest.approx(
         [0.092727, -0.008713, 0.059715], abs=0.004)
+
+
+def test_late_events_sample_names_its_delay():
+    """late_events.dgcal: time_offset_s 30 ms too small; the time-delay diagnostic names
+    the delay (within 3 sigma of the 30 ms planted) and the time_offset_s to set."""
+    project = Project.load(SAMPLE / "late_events.dgcal")
+    assert project.data["navigation"]["time_offset_s"] == pytest.approx(0.0025 - 0.030)
+    result = calibrate(load_project_data(project).obs, project.settings())
+    found = [d for d in result.diagnostics if d.code == "time-delay"]
+    assert len(found) == 1
+    m = re.search(r"dt = ([+-][0-9.]+) \+- ([0-9.]+) ms", found[0].message)
+    dt_ms, sigma_ms = float(m.group(1)), float(m.group(2))
+    assert abs(dt_ms - 30.0) < 3 * sigma_ms and sigma_ms < 3.0
+    set_to = float(re.search(r"time_offset_s: set it to ([-0-9.e]+)", found[0].check).group(1))
+    assert set_to == pytest.approx(-0.0275 + dt_ms / 1000, abs=6e-5)  # dt shown to 0.1 ms
