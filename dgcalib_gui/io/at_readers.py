@@ -64,6 +64,11 @@ class ATRecords:
         Omega, phi, kappa in radians (``R_c^m = Rx(omega) Ry(phi) Rz(kappa)``).
     warnings : list of str
         One line each, ``FILE:LINE: ...``.
+    camera : (N,) ndarray of str, optional
+        The camera (head) of each image from the ``camera`` column, as written; None
+        without one.
+    parts, part : optional
+        The records of each file of a rig's ``at.files`` and each record's file.
     """
 
     path: str
@@ -72,6 +77,11 @@ class ATRecords:
     xyz_m: np.ndarray
     opk_rad: np.ndarray
     warnings: list[str] = field(default_factory=list)
+    camera: np.ndarray | None = None
+    #: a rig's ``at.files`` read as one (io/rig_assign.py): each file's records, and the
+    #: index into them of each record (for messages naming the record's own file)
+    parts: list[ATRecords] | None = None
+    part: np.ndarray | None = None
 
 
 def opk_matrices(opk_rad: np.ndarray) -> np.ndarray:
@@ -144,7 +154,9 @@ def read_at(
         Unit of omega, phi, kappa in the file.
     columns : mapping, optional
         Role (``image_id, x, y, z, omega, phi, kappa``) to header name or
-        0-based index; every role must be given. None: positions 0 to 6.
+        0-based index; every role must be given. None: positions 0 to 6. The
+        optional role ``camera`` (a rig's head of each image, read as text) may be
+        given alone: the other roles then keep their positions 0 to 6.
     height_unit : {'m', 'ft', 'us-ft'} or HeightUnit
         Unit of Z in the file; Z is returned in metres (X, Y stay in the CRS unit).
     height_why : str, optional
@@ -175,8 +187,14 @@ def read_at(
     unit = file_angle_unit(path, angle_unit)
     hu = formats.height_unit(height_unit)
     roles = fmt.layout()
-    specs = tt.column_specs(path, columns, {r: i for i, r in enumerate(roles)},
-                            required=fmt.required())
+    defaults = {r: i for i, r in enumerate(roles)}
+    if columns is not None and not set(columns) - set(fmt.optional):
+        columns = {**defaults, **columns}  # only the camera: the default positions
+        explicit = False
+    else:
+        explicit = columns is not None
+    specs = tt.column_specs(path, columns, defaults, required=fmt.required(),
+                            optional=fmt.optional)
     header = tt.header_needed(specs)
     numeric_positions = [specs[role] for role in _NUMERIC_ROLES if isinstance(specs[role], int)]
     table = tt.read_table(
@@ -186,12 +204,13 @@ def read_at(
         header_in_comment=fmt.header_in_comment,
     )
     index = tt.resolve_columns(table, specs, check_range=columns is not None)
-    tt.check_header(table, format, {r: index[r] for r in roles}, explicit=columns is not None,
+    tt.check_header(table, format, {r: index[r] for r in (*roles, "camera") if r in index},
+                    explicit=explicit,
                     key=key, angle_unit=unit, height_unit=hu, height_why=height_why)
     needed = max(index.values()) + 1
 
     numeric = {role: index[role] for role in _NUMERIC_ROLES}
-    check_r = format == "metashape-opk" and columns is None
+    check_r = format == "metashape-opk" and not explicit
     check_r = check_r and len(table.fields_of(0)) > _R_INDICES[-1]
     r = None
     if check_r:  # one pass over the file for the angles and the matrices, when all is well
@@ -204,6 +223,8 @@ def read_at(
     if hu.metres != 1.0:
         values[:, 2] *= hu.metres
     image_id = tt.str_column(table, index["image_id"], "image_id", needed)
+    camera = tt.str_column(table, index["camera"], "camera", needed) if "camera" in index \
+        else None
     tt.check_unique_ids(path, image_id, table.line)
     opk_rad = to_radians(values[:, 3:6], unit)
     warnings = _check_rotation_matrices(table, opk_rad, r, needed) if check_r else []
@@ -214,4 +235,5 @@ def read_at(
         xyz_m=np.ascontiguousarray(values[:, 0:3]),
         opk_rad=opk_rad,
         warnings=warnings,
+        camera=camera,
     )

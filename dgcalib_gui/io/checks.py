@@ -290,6 +290,8 @@ def input_warnings(block: Block, at: ATRecords, nav: NavigationRecords) -> list[
     source = str(block.navigation_path) if fmt in ("sbet", "trajectory-text") else None
     nav_unit = None if fmt in ("sbet", "dji-images") else nav_section["angle_unit"]
     gimbal = fmt == "dji-images" and nav_section.get("attitude") != "flight"
-    return at_warnings(at, at_section["angle_unit"], f"{pre}at.angle_unit") + navigation_warnings(
+    at_out = [w for part in (at.parts or [at])  # a rig's at.files: each file's
+              for w in at_warnings(part, at_section["angle_unit"], f"{pre}at.angle_unit")]
+    return at_out + navigation_warnings(
         nav, nav_unit, f"{pre}navigation.angle_unit", source, tilts=not gimbal
     )

@@ -127,6 +127,8 @@ ROLES: dict[str, Role] = {r.name: r for r in (
          "navigation.angle_unit", "true heading (0..360 or -180..180)", "attitude", _ANGLE),
     Role("strip", ("strip", "strip id", "line", "flight line", "flightline", "run"), "",
          "strip (text)", "strip"),
+    Role("camera", ("camera", "head", "camera head"), "",
+         "camera (head) id of a rig, text compared with cameras[].id as written", "camera"),
 )}
 
 #: Header names that are no role of any format but say what a column is not.
@@ -232,6 +234,9 @@ def _nav_aliases() -> dict[str, dict[str, str]]:
 
 
 _AT_ROLES = ("image_id", "x", "y", "z", "omega", "phi", "kappa")
+#: The AT's optional column: the camera of each image of a rig (``at.columns.camera``;
+#: docs/camera-rigs.md), given alone or with every other role.
+_AT_OPTIONAL = ("camera",)
 _AT_UNITS = ("X, Y in the CRS unit (frame grid) or metres (frame ltp); Z in the height unit "
              "(see Heights); omega, phi, kappa in at.angle_unit")
 _NAV_UNITS = ("easting, northing in the CRS unit, or latitude, longitude in degrees; height in "
@@ -244,18 +249,19 @@ FORMATS: dict[str, Format] = {f.name: f for f in (
            "optional header, extra columns ignored", "dgcalib_gui.io.at_readers:read_at",
            {"": _AT_ROLES}, _AT_UNITS,
            "image_id X Y Z omega phi kappa\n01001 608218.188 6567101.731 870.812 0.7519 -0.3700 "
-           "-2.7945\n01002 608678.975 6567101.280 869.184 0.4827 -0.2633 -2.8716"),
+           "-2.7945\n01002 608678.975 6567101.280 869.184 0.4827 -0.2633 -2.8716",
+           optional=_AT_OPTIONAL),
     Format("metashape-opk", AT, "Agisoft Metashape camera export 'Omega Phi Kappa' (File > "
            "Export Cameras): '# PhotoID, X, Y, Z, Omega, Phi, Kappa, r11 ... r33', tab "
            "separated", "dgcalib_gui.io.at_readers:read_at", {"": _AT_ROLES}, _AT_UNITS,
            "# Cameras (2)\n# PhotoID, X, Y, Z, Omega, Phi, Kappa, r11, r12, r13, r21, r22, r23, "
            "r31, r32, r33\nIMG_0001\t9.0\t51.0\t100\t0\t0\t0\t1\t0\t0\t0\t1\t0\t0\t0\t1",
-           header_in_comment=True),
+           optional=_AT_OPTIONAL, header_in_comment=True),
     Format("pix4d", AT, "Pix4D calibrated_external_camera_parameters.txt: 'imageName X Y Z "
            "Omega Phi Kappa' (projected, degrees; not the _wgs84 file)",
            "dgcalib_gui.io.at_readers:read_at", {"": _AT_ROLES}, _AT_UNITS,
            "imageName X Y Z Omega Phi Kappa\nDSC_0157.JPG 332081.126000 3488911.819856 "
-           "4093.688402 -2.946680 3.053212 119.804001"),
+           "4093.688402 -2.946680 3.053212 119.804001", optional=_AT_OPTIONAL),
     Format("opensfm", AT, "OpenSfM reconstruction.json (OpenDroneMap's opensfm/ folder): every "
            "reconstruction's shots, angle-axis world-to-camera rotations, camera x right, y "
            "down, z forward; frame 'ltp' at reference_lla (OpenSfM's topocentric frame) or "

@@ -35,7 +35,9 @@ from .checks import input_warnings
 from .formats import TRAJECTORY_FORMATS, HeightUnit
 from .input_files import MAX_TEXT_BYTES, regular_file
 from .navigation_readers import NavigationRecords, read_navigation
+from . import rig_assign
 from .project import Block, Project
+from .project_rig import camera_ids
 from .text_columns import id_keys
 from .trajectory import TrajectoryFacts, load_trajectory_navigation
 
@@ -63,11 +65,16 @@ class LoadReport:
     height_units: list[tuple[str, HeightUnit, str]] = field(default_factory=list)
     #: What the navigation reader found and assumed (DJI images: sources, zone, RTK).
     notes: list[str] = field(default_factory=list)
+    #: A rig's cameras and their matched images, project order (empty: one camera).
+    cameras: list[tuple[str, int]] = field(default_factory=list)
+    #: A rig's ``at.files``: (camera, file, records) of each (empty: one AT file).
+    at_files: list[tuple[str, Path, int]] = field(default_factory=list)
 
     def lines(self) -> list[str]:
         """Human-readable summary lines (the CLI's ``info`` and the GUI's log)."""
         if self.blocks:
             out = [f"{len(self.blocks)} blocks: {self.n_matched} images matched in all"]
+            out += self._camera_lines()
             for bid, rep in self.blocks:
                 out += [f"block {bid}:"] + [f"  {line}" for line in rep.lines()]
             return out
@@ -80,8 +87,11 @@ class LoadReport:
             navigation = (f"navigation: {traj.format} trajectory {traj.path} interpolated at "
                           f"the events of {traj.events_path} ({self.n_navigation} images, "
                           f"{kind})")
+        at = f"AT: {self.at_path} ({self.n_at} images)" if not self.at_files else (
+            f"AT: {len(self.at_files)} files ({self.n_at} images): " + ", ".join(
+                f"camera {cam} {path} ({n})" for cam, path, n in self.at_files))
         out = [
-            f"AT: {self.at_path} ({self.n_at} images)",
+            at,
             navigation,
             f"matched: {self.n_matched} images; AT only: {len(self.at_only)}; "
             f"navigation only: {len(self.navigation_only)}",
@@ -95,7 +105,14 @@ class LoadReport:
             out.append(f"{what} heights: {unit.name} ({unit.metres:.12g} m; {why}), "
                        "converted to metres")
         out += [f"navigation: {note}" for note in self.notes]
-        return out
+        return out + self._camera_lines()
+
+    def _camera_lines(self) -> list[str]:
+        """``cameras: 5 (N 120 images, F 118 images, ...)`` of a rig."""
+        if not self.cameras:
+            return []
+        return [f"cameras: {len(self.cameras)} (" + ", ".join(
+            f"{cid} {n} images" for cid, n in self.cameras) + ")"]
 
 
 @dataclass
@@ -157,19 +174,32 @@ def _regular(path: Path, key: str, project: Project, binary: bool = False) -> No
 
 
 def read_project_at(project: Project, block: Block | None = None) -> ATRecords:
-    """The AT file of a block (default: the first), heights in metres."""
+    """The AT file of a block (default: the first), heights in metres; a rig's
+    ``at.files`` read as one; each image's camera set (io/rig_assign.py)."""
     block = project.blocks[0] if block is None else block
+    files = block.at_paths
+    if files[0][0] is None:
+        records = _read_at_file(project, block, block.at_path, f"{block.prefix}at.path")
+    else:
+        records = rig_assign.join_files(block, [
+            (cam, key.rsplit(".", 1)[0], _read_at_file(project, block, path, key))
+            for cam, path, key in files])
+    return rig_assign.assign(project, block, records)
+
+
+def _read_at_file(project: Project, block: Block, path: Path, path_key: str) -> ATRecords:
+    """One AT file of a block (``path_key``: its key, ``at.path``, ``at.files[1].path``)."""
     at = block.at
-    _regular(block.at_path, f"{block.prefix}at.path", project)
+    _regular(path, path_key, project)
     if formats.get(at["format"]).fixed:  # JSON files of drone tools (docs/drone-projects.md)
         records = formats.reader(at["format"])(
-            block.at_path, frame=at["frame"], crs=project.crs,
+            path, frame=at["frame"], crs=project.crs,
             reference_lla=at["reference_lla"], key=f"{block.prefix}at")
         if at["frame"] == "grid":
             _check_grid(records, project.crs)
         return records
     unit, why = _at_height_unit(project, block)
-    records = read_at(block.at_path, format=at["format"], angle_unit=at["angle_unit"],
+    records = read_at(path, format=at["format"], angle_unit=at["angle_unit"],
                       columns=at["columns"], height_unit=unit, height_why=why,
                       key=f"{block.prefix}at")
     if at["frame"] == "grid":
@@ -209,8 +239,8 @@ def read_project_files(project: Project,
     Raises :class:`InputError` on bad input.
     """
     block = project.blocks[0] if block is None else block
-    for key, path in ((f"{block.prefix}at.path", block.at_path),
-                      (f"{block.prefix}navigation.path", block.navigation_path)):
+    for key, path in ([(k, p) for _, p, k in block.at_paths]
+                      + [(f"{block.prefix}navigation.path", block.navigation_path)]):
         if key.endswith("navigation.path") and block.navigation["format"] in IMAGE_FORMATS:
             continue  # a folder or a glob of images, each read on its own
         _regular(path, key, project, binary=block.navigation["format"] == "sbet"
@@ -336,6 +366,8 @@ def _load_block(project: Project, block: Block):
                          else nav.sigma_enu_m[inav]),
         reorient=_reorient(nav, inav),
     )
+    if at.camera is not None:  # a rig (io/rig_assign.py)
+        obs.camera = at.camera[ia]
     finite_t = obs.time_s[np.isfinite(obs.time_s)]
     heights = []
     for what, (unit, why) in (("AT", _at_height_unit(project, block)),
@@ -349,6 +381,9 @@ def _load_block(project: Project, block: Block):
         time_range_s=(float(finite_t.min()), float(finite_t.max())) if finite_t.size else None,
         warnings=warnings, trajectory=getattr(nav, "facts", None), height_units=heights,
         notes=list(getattr(nav, "notes", [])),
+        cameras=rig_assign.camera_counts(obs.camera, camera_ids(project.data)),
+        at_files=[(cam, Path(p.path), len(p.image_id)) for (cam, _, _), p in
+                  zip(block.at_paths, at.parts or [])],
     )
     return obs, report, at, nav
 
@@ -440,5 +475,6 @@ def load_project_data(project: Project) -> ProjectData:
         warnings=warnings + [w for r in reports for w in r.warnings],
         trajectory=reports[0].trajectory,
         blocks=list(zip(ids, reports)),
+        cameras=rig_assign.camera_counts(obs.camera, camera_ids(project.data)),
     )
     return ProjectData(obs, report, loaded[0][2], loaded[0][3])

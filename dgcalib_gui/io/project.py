@@ -28,6 +28,7 @@ from . import formats, schema, strict_json, units
 from .atomic import atomic_write_text
 from .input_files import decode_utf8, read_bytes
 from .project_drone import drone_keys, implied_mounting
+from .project_rig import apply_rig, at_files, set_camera_enabled, validate_rig
 from .schema_nodes import got
 
 FORMAT_VERSION = 1
@@ -103,7 +104,13 @@ class Block:
 
     @property
     def at_path(self) -> Path:
-        return self.project.resolve(self.raw["at"]["path"])
+        """The AT file (a rig's ``at.files``: the first; :attr:`at_paths` has them all)."""
+        return self.at_paths[0][1]
+
+    @property
+    def at_paths(self) -> list[tuple[str | None, Path, str]]:
+        """``(camera or None, path, key)`` of every AT file (``at.files`` of a rig)."""
+        return [(cam, self.project.resolve(p), key) for cam, p, key in at_files(self)]
 
     @property
     def navigation_path(self) -> Path:
@@ -187,6 +194,8 @@ class Project:
             out.append((self.path, "the project file"))
         for block in self.blocks:
             raw = block.raw
+            out += [(path, f"{key} of {name}") for cam, path, key in block.at_paths
+                    if cam is not None]
             for section, key in (("at", "path"), ("navigation", "path"),
                                  ("navigation", "events")):
                 value = raw.get(section, {}).get(key) if isinstance(raw.get(section),
@@ -226,8 +235,10 @@ class Project:
         return [(f, f"an image of {prefix}navigation.path of {name}") for f in files]
 
     def _input_sections(self) -> list[dict]:
+        files = [f for b in self.blocks if isinstance(b.raw.get("at"), dict)
+                 for f in b.raw["at"].get("files") or []]
         return [s for b in self.blocks for s in (b.raw.get("at"), b.raw.get("navigation"))
-                if isinstance(s, dict)]
+                if isinstance(s, dict)] + [f for f in files if isinstance(f, dict)]
 
     def copy(self) -> Project:
         other = Project(copy.deepcopy(self.data), self.path)
@@ -298,6 +309,7 @@ class Project:
             raise self._fail("mounting: not a rotation (rows must be orthonormal with "
                              f"determinant +1): {mounting.tolist()}")
         self._validate_strips_and_images()
+        validate_rig(self, self._fail)
 
     def _validate_strips_and_images(self) -> None:
         strips = self.strips
@@ -500,7 +512,7 @@ class Project:
         images = self.images
         system = self._merged("system")
         camera = self._merged("camera")
-        return CalibrationSettings(
+        return apply_rig(CalibrationSettings(
             frame=FrameSettings(at["frame"], self.crs, origin),
             mounting=self.mounting(),
             lever_gnss_m=tuple(float(v) for v in lever["gnss_antenna_m"]),
@@ -524,7 +536,7 @@ class Project:
             terrain_height_m={b.id: b.terrain_height_m for b in self.blocks
                               if b.terrain_height_m is not None},
             inputs=self.input_description(),
-        )
+        ), d)
 
     def input_description(self) -> InputDescription:
         """What the project claims about each block's inputs (for the diagnostics)."""
@@ -542,6 +554,10 @@ class Project:
             disabled.append(strip_id)
         strips["disabled"] = disabled
         return disabled != before
+
+    def set_camera_enabled(self, camera_id: str, enabled: bool) -> bool:
+        """Switch a rig's camera on or off (``cameras[].enabled``); True when changed."""
+        return set_camera_enabled(self.data, camera_id, enabled)
 
     def image_override(self, image_id: str) -> str | None:
         """``"include"``, ``"exclude"`` or None for an image."""
