@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -40,6 +41,9 @@ from .time_delay import (
     reoriented,
     strip_level_note,
 )
+
+if TYPE_CHECKING:
+    from .rig import CameraResult, CameraSettings, RigCheck
 
 STRIP_MODES = ("auto", "column", "explicit")
 
@@ -82,10 +86,19 @@ class CalibrationSettings:
     #: what the project claims per block (angle units, navigation CRS and format),
     #: for the diagnostics' hypotheses; None: the defaults (degrees, EPSG:4979, text)
     inputs: InputDescription | None = None
+    #: a rig (:mod:`.rig`): each head's mounting and lever arm; empty: one camera
+    cameras: list[CameraSettings] = field(default_factory=list)
+    #: the rig check's reference head (None: the first of ``cameras``)
+    reference_camera: str | None = None
+    #: heads switched off: their own estimate is shown, nothing shared uses them
+    disabled_cameras: list[str] = field(default_factory=list)
 
     def geometry_key(self) -> tuple:
         """What :func:`compute_geometry` depends on (to reuse it between runs)."""
-        return (self.frame, tuple(self.lever_gnss_m), tuple(self.lever_camera_m))
+        key = (self.frame, tuple(self.lever_gnss_m), tuple(self.lever_camera_m))
+        if self.cameras:
+            key += (tuple((c.id, tuple(map(float, c.lever_camera_m))) for c in self.cameras),)
+        return key
 
 
 @dataclass
@@ -163,6 +176,12 @@ class CalibrationResult:
     system: SystemResult | None = None
     #: plausibility findings (:mod:`.diagnostics`); each one's ``str()`` is in ``warnings``
     diagnostics: list[Diagnostic] = field(default_factory=list)
+    #: a rig (:mod:`.rig`): (N,) camera id and index into ``cameras`` of each image, the
+    #: per-head results and the rig check; None / [] for one camera
+    camera: np.ndarray | None = None
+    camera_index: np.ndarray | None = None
+    cameras: list[CameraResult] = field(default_factory=list)
+    rig: RigCheck | None = None
 
     @property
     def n_outliers(self) -> int:
@@ -258,6 +277,7 @@ def calibrate(
     is_cancelled: IsCancelled | None = None,
     geometry: Geometry | None = None,
     _first_pass: CalibrationResult | None = None,
+    _strips: tuple[np.ndarray, list[str]] | None = None,
 ) -> CalibrationResult:
     """Run the boresight calibration.
 
@@ -283,12 +303,18 @@ def calibrate(
     block boresight in ``system.time_delay.boresight_change_rad``. The positions
     stay at the logged times (the model's ``- v dt`` takes them).
 
+    With ``settings.cameras`` (a rig) the work is :func:`.rig.calibrate_rig`'s.
+
     Raises
     ------
     ValueError
         Settings that cannot be applied (message for the user).
     Cancelled
     """
+    if settings.cameras:
+        from .rig import calibrate_rig
+
+        return calibrate_rig(obs, settings, progress, is_cancelled, geometry)
     given_progress = progress
     two_pass = _first_pass is None and obs.reorient is not None and \
         settings.system is not None and settings.system.time_delay != "off"
@@ -312,7 +338,8 @@ def calibrate(
     angles = matrix_to_xyz(R_i)
 
     step(0.5, "strips")
-    labels, strip_ids = assign_strips(obs, settings.strips, warnings)
+    labels, strip_ids = (assign_strips(obs, settings.strips, warnings) if _strips is None
+                         else _strips)  # (a rig's heads: the flight's strips)
     index_of = {sid: i for i, sid in enumerate(strip_ids)}
     n_strips = len(strip_ids)
     uniq, inv = np.unique(labels, return_inverse=True)

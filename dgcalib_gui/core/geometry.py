@@ -81,6 +81,9 @@ class Observations:
         (radians, as ``nav_rph_rad``) of the images ``rows`` with their exposure times
         moved by ``shift_s`` (NaN where the trajectory does not reach); the attitude
         twin of ``renavigate``, only for navigation interpolated from a trajectory.
+    camera : (N,) ndarray of str, optional
+        Camera (head) id of each image, ids of ``CalibrationSettings.cameras`` (a rig:
+        :mod:`.rig`); None for one camera (today's path).
     """
 
     image_id: np.ndarray
@@ -95,6 +98,7 @@ class Observations:
     nav_sigma_enu_m: np.ndarray | None = None
     velocity_enu_m_s: np.ndarray | None = None
     reorient: Callable[[float, np.ndarray], np.ndarray] | None = None
+    camera: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.image_id.shape[0])
@@ -113,6 +117,7 @@ class Observations:
             self.at_opk_rad[index], self.nav_llh[index], self.nav_rph_rad[index],
             part(self.strip_column), part(self.block), sub(self.renavigate),
             part(self.nav_sigma_enu_m), part(self.velocity_enu_m_s), sub(self.reorient),
+            part(self.camera),
         )
 
     @staticmethod
@@ -146,8 +151,18 @@ class Observations:
             None if any(c is None for c in columns) else np.concatenate(columns),
             np.concatenate([np.full(len(p), b) for p, b in zip(parts, block_ids)]),
             joined("renavigate"), stacked("nav_sigma_enu_m"), stacked("velocity_enu_m_s"),
-            joined("reorient"),
+            joined("reorient"), _cameras([p.camera for p in parts], [len(p) for p in parts]),
         )
+
+
+def _cameras(cameras: list, sizes: list[int]) -> np.ndarray | None:
+    """The parts' camera ids joined; None when no part has any. A part without them
+    in a project of cameras is an error (the loader gives every block's)."""
+    if all(c is None for c in cameras):
+        return None
+    if any(c is None for c in cameras):
+        raise ValueError("camera ids given for some blocks only")
+    return np.concatenate([np.asarray(c).astype(str) for c in cameras]) if sizes else None
 
 
 class _Rows:
@@ -202,6 +217,12 @@ class Geometry:
     convergence_rad: np.ndarray | None  # (N,) grid frame only
     at_height_m: np.ndarray    # (N,) ellipsoidal height of the AT projection centre
 
+    def take(self, index: np.ndarray) -> Geometry:
+        """A subset of the images (boolean mask or integer index)."""
+        return Geometry(*[None if v is None else v[index] for v in (
+            self.R_c_m, self.R_b_m, self.R_b_enu, self.R_b_e, self.R_enu_e, self.pc_at_ecef_m,
+            self.pc_nav_ecef_m, self.pc_residual_m, self.convergence_rad, self.at_height_m)])
+
 
 @dataclass(frozen=True)
 class FrameChain:
@@ -227,10 +248,14 @@ class FrameChain:
     def camera_centre(self, nav_llh: np.ndarray, R_b_enu: np.ndarray, lever_m) -> np.ndarray:
         """Eq. (2), ``P_nav + R_b^e l`` in ECEF, body attitude at the navigation point.
 
-        ``lever_m`` is ``l_cam - l_gnss`` (body frame, m).
+        ``lever_m`` is ``l_cam - l_gnss`` (body frame, m): ``(3,)``, or ``(N, 3)`` per
+        image (a rig: each image its head's).
         """
         lat_n, lon_n, h_n = nav_llh[:, 0], nav_llh[:, 1], nav_llh[:, 2]
         p_nav = geodetic_to_ecef(lat_n, lon_n, h_n, self.ell)
+        if np.ndim(lever_m) == 2:
+            R_b_e = enu_to_ecef_matrix(lat_n, lon_n) @ R_b_enu
+            return p_nav + np.einsum("nij,nj->ni", R_b_e, np.asarray(lever_m, float))
         return camera_centre_from_navigation(
             p_nav, enu_to_ecef_matrix(lat_n, lon_n) @ R_b_enu, lever_m, (0.0, 0.0, 0.0))
 
@@ -247,7 +272,10 @@ def compute_geometry(
     obs: Observations, frame: FrameSettings, lever_camera_m=(0.0, 0.0, 0.0),
     lever_gnss_m=(0.0, 0.0, 0.0),
 ) -> Geometry:
-    """Attitudes and projection centres of every image in the AT frame."""
+    """Attitudes and projection centres of every image in the AT frame.
+
+    ``lever_camera_m`` is ``(3,)``, or ``(N, 3)`` per image (a rig, :mod:`.rig`).
+    """
     chain = FrameChain.of(frame)
 
     def navigation_side():

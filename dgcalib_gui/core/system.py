@@ -43,6 +43,7 @@ import numpy as np
 
 from .rotations import wrap_rad
 from .stats import chi2_critical, chi2_sf, t_critical
+from .system_rig import _prefer_reference, _rig_lever_columns, _rig_lever_parameters
 from .time_delay import TIME_DELAY_MODES, TimeDelay, TimeDelayResult, dt_reason, nav_weights
 
 __all__ = ["TIME_DELAY_MODES", "TimeDelay", "TimeDelayResult", "estimate_system", "nav_weights"]
@@ -120,6 +121,9 @@ class SystemResult:
     #: how dE, dN, dU were weighted: ``"navigation sigmas"`` (``Observations.nav_sigma_enu_m``,
     #: NaN filled as :func:`nav_weights` says) or ``"robust component scale"``
     weighting: str = "robust component scale"
+    #: a rig (``camera_index`` given): each head's ``dl`` (three components), in the
+    #: order of ``camera_ids``; ``lever_arm`` is then the reference head's
+    camera_lever_arm: list[list[Parameter]] = field(default_factory=list)
 
 
 def _groups(model: str, strip_index: np.ndarray, block_index: np.ndarray,
@@ -135,6 +139,8 @@ def _groups(model: str, strip_index: np.ndarray, block_index: np.ndarray,
 
 def _reason(name: str, model: str, n_heights: int, corr: float,
             shift_corr: float = float("nan")) -> str:
+    if name.startswith("dl_"):  # a rig's "dl_x:<camera>"
+        name = name.split(":", 1)[0]
     how = "singular normal equations" if not np.isfinite(corr) else \
         f"multiple correlation {corr:.4f} with the other parameters"
     if name == "dl_z":
@@ -178,6 +184,9 @@ def estimate_system(
     velocity_enu_m_s: np.ndarray | None = None,
     nav_sigma_enu_m: np.ndarray | None = None,
     no_velocity_reason: str = "",
+    camera_index: np.ndarray | None = None,
+    camera_ids: list[str] | None = None,
+    reference_camera: int = 0,
 ) -> SystemResult:
     """Lever arm, shifts (and drifts), camera constant and time delay by least squares.
 
@@ -205,6 +214,16 @@ def estimate_system(
         per-image weights (:func:`nav_weights`) instead of ``component_sigma_m``.
     no_velocity_reason : str
         Why there is no velocity (``velocity_enu_m_s`` None with the time delay on).
+    camera_index : (N,) ndarray of int, optional
+        A rig: the head of each image (into ``camera_ids``). Then the lever arm is one
+        ``dl`` per head (its columns ``R_b^l`` on its images only), estimated with the
+        shifts shared by all heads; ``camera_lever_arm`` has them and ``lever_arm`` is
+        head ``reference_camera``'s. A component that the shifts absorb for all heads
+        together is dropped for the reference head first (when its correlation is as
+        bad as the worst's within a factor of two): the other heads' are then
+        determined relative to it (a note says so). ``dc`` is not estimated for a rig.
+    camera_ids : list of str, optional
+    reference_camera : int
 
     Notes
     -----
@@ -248,16 +267,22 @@ def estimate_system(
     # ---- global parameters: columns G_i (n, 3, p) ----------------------------
     names: list[str] = []
     cols: list[np.ndarray] = []
-    if settings.lever_arm:
+    rig = camera_index is not None
+    no_image: set[str] = set()
+    if settings.lever_arm and not rig:
         for j in range(3):
             names.append(LEVER_NAMES[j])
             cols.append(R_b_enu[sel][:, :, j])
+    elif settings.lever_arm:
+        no_image = _rig_lever_columns(R_b_enu[sel], camera_index[sel], camera_ids, names, cols)
     heights_known = height_above_ground_m is not None and np.all(
         np.isfinite(height_above_ground_m[sel]))
     n_heights = 0
     dc_reason = ""
     if settings.dc:
-        if settings.focal_length_mm is None:
+        if rig:
+            dc_reason = "not estimated for a rig of cameras (one camera constant per head)"
+        elif settings.focal_length_mm is None:
             dc_reason = "camera.focal_length_mm is not given"
         elif not heights_known:
             dc_reason = "terrain_height_m is not given for every block"
@@ -369,15 +394,19 @@ def estimate_system(
             part = np.sum(null**2, axis=1)
             worst = int(np.argmax(part))
             corr = float("inf")
+            if rig:
+                worst = _prefer_reference(names, keep, part, worst, camera_ids, reference_camera)
         else:
             vif = np.diag(np.linalg.inv(C))
             worst = int(np.argmax(vif))
             if vif[worst] <= VIF_MAX:
                 break
+            if rig:
+                worst = _prefer_reference(names, keep, vif, worst, camera_ids, reference_camera)
             corr = math.sqrt(max(0.0, 1.0 - 1.0 / vif[worst]))
         j = keep.pop(worst)
         sc = float(shift_corr[j])
-        if names[j] == "dl_x":  # its partner is dt when dt is still in
+        if names[j].split(":")[0] == "dl_x":  # its partner is dt when dt is still in
             sc = float("inf") if any(names[i].startswith("dt") for i in keep) else sc
         dropped[j] = _reason(names[j], model, n_heights, corr, sc)
 
@@ -412,7 +441,11 @@ def estimate_system(
             return Parameter(None, None, False, dropped[j])
         return Parameter(float(x[j]), float(sig[j]) if np.isfinite(sigma0) else None, True)
 
-    lever = [param(j) for j in range(3)] if settings.lever_arm else []
+    lever = [param(j) for j in range(3)] if settings.lever_arm and not rig else []
+    by_camera: list[list[Parameter]] = []
+    if settings.lever_arm and rig:
+        by_camera = _rig_lever_parameters(names, param, camera_ids, no_image, dropped, notes)
+        lever = by_camera[reference_camera]
     dc = None
     if settings.dc:
         dc = param(names.index("dc")) if "dc" in names else Parameter(None, None, False,
@@ -447,7 +480,7 @@ def estimate_system(
     after = np.full(residual_m.shape, np.nan)
     after[sel] = v_res
     return SystemResult(model, lever, dc, shifts, sigma0, n, after, notes=notes,
-                        time_delay=time_delay, weighting=weighting)
+                        time_delay=time_delay, weighting=weighting, camera_lever_arm=by_camera)
 
 
 def boresight_drift(per_image_rad: np.ndarray, block_angles_rad: np.ndarray,
