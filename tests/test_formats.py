@@ -89,7 +89,8 @@ def test_kinds_and_constants():
 
 
 def test_columns_roles_for_the_project_validation():
-    assert formats.column_roles("opk") == ("image_id", "x", "y", "z", "omega", "phi", "kappa")
+    assert formats.column_roles("opk") == ("image_id", "x", "y", "z", "omega", "phi", "kappa",
+                                           "camera")
     assert set(formats.column_roles("text")) == {
         "image_id", "time", "easting", "northing", "latitude", "longitude", "height", "roll",
         "pitch", "heading", "strip", "x", "y", "z"}
@@ -212,8 +213,9 @@ def test_the_project_validation_accepts_the_table_s_formats_and_roles():
         if formats.get(name).fixed:  # JSON files: no columns; opensfm states its frame
             validate(at={"format": name, "frame": "grid"})
             continue
-        validate(at={"format": name, "columns": {r: i for i, r in
-                                                 enumerate(formats.column_roles(name))}})
+        validate(at={"format": name, "columns": {r: i for i, r in  # camera: a rig's
+                                                 enumerate(formats.column_roles(name))
+                                                 if r != "camera"}})
     for name in formats.NAVIGATION_FORMATS:
         nav = {"format": name}
         if name in formats.TRAJECTORY_FORMATS:

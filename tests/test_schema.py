@@ -53,6 +53,13 @@ BASE_BLOCKS = {
     ],
 }
 
+#: A rig (issue 19): the keys of cameras and at.files are walked on these.
+RIG_CAMERAS = [{"id": "N", "mounting": [[1, 0, 0], [0, -1, 0], [0, 0, -1]],
+                "lever_arm_m": [0, 0, 0.3], "focal_length_mm": 100.0, "enabled": True}]
+BASE_RIG = {"dgcalib_project": 1, "crs": "EPSG:32632",
+            "at": {"files": [{"camera": "N", "path": "a.txt"}]},
+            "navigation": {"path": "n.txt"}, "cameras": RIG_CAMERAS, "reference_camera": "N"}
+
 
 def _wrong(node: nodes.Node):
     """A value of the wrong type for ``node``."""
@@ -93,7 +100,14 @@ def _text(parts) -> str:
 
 
 def _base_for(parts) -> dict:
-    return copy.deepcopy(BASE_BLOCKS if parts[0] == "blocks" else BASE)
+    rig = parts[0] in ("cameras", "reference_camera") or "files" in parts
+    if parts[0] == "blocks":
+        d = copy.deepcopy(BASE_BLOCKS)
+        if rig:
+            d["blocks"][0]["at"] = copy.deepcopy(BASE_RIG["at"])
+            d["cameras"] = copy.deepcopy(RIG_CAMERAS)
+        return d
+    return copy.deepcopy(BASE_RIG if rig else BASE)
 
 
 def _set(d, parts, value):
@@ -109,6 +123,8 @@ def _rename(d, parts, new):
 
 
 def _typo(key: str) -> str:
+    if key == "cameras":  # (its last letter dropped is the key camera)
+        return "camers"
     return key.upper() if len(key) <= 3 else key[:-1]
 
 
@@ -122,7 +138,8 @@ def _load(d, tmp_path: Path):
     return Project.load(p), p
 
 
-@pytest.mark.parametrize("base", [BASE, BASE_BLOCKS], ids=["single", "blocks"])
+@pytest.mark.parametrize("base", [BASE, BASE_BLOCKS, BASE_RIG], ids=["single", "blocks",
+                                                                      "rig"])
 def test_bases_are_valid(base, tmp_path):
     _load(base, tmp_path)
 

@@ -127,7 +127,8 @@ ROLES: dict[str, Role] = {r.name: r for r in (
          "navigation.angle_unit", "true heading (0..360 or -180..180)", "attitude", _ANGLE),
     Role("strip", ("strip", "strip id", "line", "flight line", "flightline", "run"), "",
          "strip (text)", "strip"),
-    Role("camera", ("camera", "head", "camera head"), "",
+    # (not "camera": exports name the camera model so, e.g. OpenDroneMap's odm_lla_rpy.csv)
+    Role("camera", ("head", "camera head", "sensor head"), "",
          "camera (head) id of a rig, text compared with cameras[].id as written", "camera"),
 )}
 

@@ -391,10 +391,11 @@ def reference_rows(section: Section, prefix: str = "") -> list[tuple[str, str, s
             rows.append((path, "object", "required" if spec.required else "", spec.doc))
             rows += reference_rows(node, path + ".")
             continue
-        if isinstance(node, ListOf) and isinstance(node.item, Section):
+        listed = node.node if isinstance(node, Nullable) else node
+        if isinstance(listed, ListOf) and isinstance(listed.item, Section):
             rows.append((path, node.describe(), json.dumps(spec.default)
                          if spec.has_default else "", spec.doc))
-            rows += reference_rows(node.item, path + "[].")
+            rows += reference_rows(listed.item, path + "[].")
             continue
         default = ("required" if spec.required else
                    "" if not spec.has_default else json.dumps(spec.default))
