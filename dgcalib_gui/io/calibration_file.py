@@ -25,6 +25,7 @@ from ..core.system import ALPHA as ALPHA_LEVEL
 from ..errors import InputError
 from . import json_text, strict_json
 from .atomic import atomic_write_chunks
+from .calibration_rig import with_rig
 from .calibration_schema import DEFINITION, FORMAT_VERSION, validate_calibration
 
 
@@ -124,6 +125,7 @@ def calibration_to_dict(result: CalibrationResult, settings: CalibrationSettings
         out = _insert_after(out, "lever_arm", "camera", {"focal_length_mm": _num(focal)})
     if result.system is not None:
         out["system"] = system_to_dict(result.system, time_offsets_of_settings(settings))
+    out = with_rig(out, result)  # a rig's cameras[] and rig (io/calibration_rig.py)
     if extra:
         out.update(extra)
     return out
@@ -296,6 +298,9 @@ class ImageRecords(Sequence):
         self.outlier = np.asarray(result.outlier, dtype=bool)
         self.angles_rad = np.asarray(result.angles_rad, dtype=float).reshape(-1, 3)
         self.pc_residual_m = np.asarray(result.pc_residual_m, dtype=float).reshape(-1, 3)
+        camera = getattr(result, "camera", None) if getattr(result, "cameras", None) else None
+        #: a rig's camera of each image (a ``"camera"`` after ``"strip"``); None: one camera
+        self.camera = None if camera is None else np.asarray(camera, dtype=str)
         self._list: list[dict] | None = None
 
     def __len__(self) -> int:
@@ -336,6 +341,15 @@ class ImageRecords(Sequence):
         ang, pc = self._columns(a, b, step)
         t = [None if not math.isfinite(v) else v for v in self.time_s[s].tolist()]
         ang_l, pc_l = _null_rows(ang), _null_rows(pc)
+        if self.camera is not None:
+            return [
+                {"id": i, "strip": st, "camera": cam, "time": tt, "used": u, "outlier": o,
+                 "angles_deg": aa, "pc_residual_m": p}
+                for i, st, cam, tt, u, o, aa, p in zip(
+                    self.image_id[s].tolist(), self.strip[s].tolist(),
+                    self.camera[s].tolist(), t, self.used[s].tolist(),
+                    self.outlier[s].tolist(), ang_l, pc_l)
+            ]
         return [
             {"id": i, "strip": st, "time": tt, "used": u, "outlier": o, "angles_deg": aa,
              "pc_residual_m": p}
@@ -371,8 +385,11 @@ class ImageRecords(Sequence):
                 lambda s=slice(a, b): json_text.float_block(self.time_s[s], "null"),
                 *(lambda col=col: json_text.float_block(col, "null") for col in ang.T),
                 *(lambda col=col: json_text.float_block(col, "null") for col in pc.T))
+            cams = [] if self.camera is None else [
+                c(', "camera": '), json_text.string_block(self.camera[a:b])]
             blocks = [
-                c(f'{i2}{{"id": '), ids, c(', "strip": '), strips, c(', "time": '), times,
+                c(f'{i2}{{"id": '), ids, c(', "strip": '), strips, *cams, c(', "time": '),
+                times,
                 c(', "used": '), json_text.choice_block(self.used[a:b], "true", "false"),
                 c(', "outlier": '),
                 json_text.choice_block(self.outlier[a:b], "true", "false"),

@@ -62,8 +62,10 @@ key                                value
                                    ``terrain_height_m``,
                                    ``mean_height_above_ground_m``
 ``images[]``                       ``id``, ``angles_deg``, ``pc_residual_m``
-                                   (required); ``strip``, ``time``, ``used``,
-                                   ``outlier``
+                                   (required); ``strip``, ``camera`` (a rig's),
+                                   ``time``, ``used``, ``outlier``
+``cameras[]``, ``rig``             a rig's heads and rig check
+                                   (:mod:`.calibration_rig_schema`)
 ``unmatched``                      ``at_only``, ``navigation_only``: lists of ids
 ``warnings``                       list of texts
 ``diagnostics[]``                  ``code``, ``message`` (required), ``check``,
@@ -107,10 +109,12 @@ from __future__ import annotations
 import itertools
 import math
 import os
+import sys
 from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from .calibration_rig_schema import build as rig_keys
 from .schema_nodes import (
     Boolean,
     Choice,
@@ -216,6 +220,10 @@ class Images(ListOf):
         strips = [im.get("strip") for im in images]
         if not set(map(type, strips)) <= {str, none}:
             return False
+        cameras = [im["camera"] for im in images if "camera" in im]  # a rig's
+        if not set(map(type, cameras)) <= {str} or not all(map(str.strip, cameras)) or \
+                "\0" in "".join(cameras):
+            return False
         if "\0" in "".join(ids) or "\0" in "".join(s for s in strips if s is not None):
             return False
         if not set(type(im.get("used", False)) for im in images) | set(
@@ -320,7 +328,7 @@ BLOCK = Section({
     "terrain_height_m": _num("m"), "mean_height_above_ground_m": _num("m"),
 })
 IMAGE = Section({
-    "id": _req(_TEXT), "strip": _NONE_TEXT, "time": _num("s"),
+    "id": _req(_TEXT), "strip": _NONE_TEXT, "camera": Key(_TEXT), "time": _num("s"),
     "used": Key(Boolean()), "outlier": Key(Boolean()),
     "angles_deg": _triple("deg", required=True), "pc_residual_m": _triple("m", required=True),
 })
@@ -383,6 +391,8 @@ SYSTEM = Nullable(Section({
     "weighting": _TEXT_N,
     "time_delay_s": Key(TIME_DELAY),
 }))
+#: a rig's cameras[] and rig (io/calibration_rig_schema.py, from the types above)
+CAMERAS, RIG = rig_keys(sys.modules[__name__])
 CALIBRATION = Section({
     "dgcalib_calibration": _req(Integer(minimum=1)),
     "project": _TEXT_N, "software": _TEXT_N, "created": _TEXT_N, "method": _TEXT_N,
@@ -409,6 +419,8 @@ CALIBRATION = Section({
         "code": _req(_TEXT), "message": _req(_TEXT), "check": _NONE_TEXT,
         "severity": Key(Choice(("warning", "error")))}))),
     "system": Key(SYSTEM),
+    "cameras": CAMERAS,
+    "rig": RIG,
 }, "a calibration file")
 #: How :func:`validate_calibration` checks (an unknown key known elsewhere is named there).
 CONTEXT = Context(Invalid, CALIBRATION)
@@ -446,6 +458,10 @@ def validate_calibration(data: Any, path: str | os.PathLike | None = None) -> di
                           f"{kind_of(data)})")
         _version(data)
         CALIBRATION.check(data, "", CONTEXT)
+        if "cameras" in data or "rig" in data:
+            from .calibration_rig_schema import check_rig
+
+            check_rig(data)
         definition = data.get("definition")
         if definition is not None and definition != DEFINITION:
             raise Invalid(f"definition: {shown(definition)} is not the convention this "

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..core.calibration import CalibrationResult
 from ..core.strips import compass, flight_direction_deg
+from .summary_rig import rig_lines
 
 
 def _f(x: float, width: int = 10, digits: int = 6) -> str:
@@ -74,6 +75,7 @@ def summary_lines(result: CalibrationResult, unmatched: tuple[list, list] = ([],
             a, sg = np.degrees(b.angles_rad), np.degrees(b.sigma_rad)
             lines.append(f"  {b.id:{wb}}{b.n_images:5d} {b.n_used:5d} {_f(a[0])} {_f(a[1])} "
                          f"{_f(a[2])}  {_f(sg[0], 8)} {_f(sg[1], 8)} {_f(sg[2], 8)}")
+    lines += rig_lines(result)  # a rig's heads and rig table (io/summary_rig.py)
     if result.system is not None:
         lines += [""] + system_lines(result.system)
     n = result.image_id.shape[0]
