@@ -91,7 +91,9 @@ def strip_tracks(position_ecef_m: np.ndarray, time_s: np.ndarray,
                            for k in range(3)], -1) / cnt[:, None]
     v_e[~(stt > 0)] = np.nan
     # ENU at each strip's mean position (a strip spans kilometres: < 0.1 deg apart)
-    llh = ecef_to_geodetic(np.nan_to_num(centre))
+    # (a strip without images, as a rig head's on another head's strips: any point)
+    known = np.isfinite(centre).all(axis=1)
+    llh = ecef_to_geodetic(np.where(known[:, None], centre, (6378137.0, 0.0, 0.0)))
     R = enu_to_ecef_matrix(llh[:, 0], llh[:, 1])
     v = np.einsum("gji,gj->gi", R, v_e)
     speed = np.hypot(v[:, 0], v[:, 1])

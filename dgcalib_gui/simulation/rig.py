@@ -88,6 +88,9 @@ class RigConfig:
     block: SimConfig = field(default_factory=lambda: SimConfig(n_gross=0))
     heads: tuple[Head, ...] = MALTESE_CROSS
     seed: int = 7
+    #: one GNSS shift for the whole flight (local ENU, m) instead of the block's
+    #: per-strip shifts (:func:`.system_effects.apply_system_effects`)
+    common_shift_enu_m: Vec3 | None = None
 
 
 @dataclass
@@ -134,6 +137,10 @@ def simulate_rig(cfg: RigConfig) -> RigSimulation:
     """Run the rig's forward model; deterministic for ``cfg`` (flight seed and ``cfg.seed``)."""
     base = replace(cfg.block, lever_cam_m=(0.0, 0.0, 0.0), mounting=PAPER_MOUNTING)
     flight = simulate(base)  # its IMU centre is its projection centre (zero lever arm)
+    if cfg.common_shift_enu_m is not None:
+        from .system_effects import apply_system_effects
+
+        flight = apply_system_effects(flight, common_shift_enu_m=cfg.common_shift_enu_m)
     rng = np.random.default_rng(cfg.seed)
     c = cfg.block
     grid = GridFrame(c.crs)
