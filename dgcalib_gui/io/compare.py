@@ -189,6 +189,9 @@ def compare(a: dict, b: dict, alpha: float = ALPHA, k: float | None = None) -> C
         out.rows.append(_row("dc", "mm", dca.get("value"), dca.get("sigma"), dcb.get("value"),
                              dcb.get("sigma"), z, "; ".join(why)))
     _time_delay_rows(out, a, b, z)
+    from .compare_rig import rig_rows  # each head of a rig (io/compare_rig.py)
+
+    rig_rows(out, a, b, z)
     return out
 
 

@@ -72,11 +72,11 @@ from ..core.georef import (
     ExteriorOrientation,
     GeorefCheck,
     NavigationInput,
-    georef,
     georef_check,
     left_out_note,
 )
 from .atomic import atomic_write_text
+from .georef_rig import georef_images
 from .loader import read_project_navigation
 from .project import TRAJECTORY_FORMATS, Project
 
@@ -274,6 +274,28 @@ def _trajectory_dt(block, dt: float | None) -> float:
         else 0.0
 
 
+def _at_of_blocks(project: Project) -> tuple[list, list[np.ndarray]]:
+    """Each block's AT records (``(block id, ATRecords)``) and its ids, those found in
+    more than one block named ``BLOCK/ID`` as the loader does."""
+    from .loader import read_project_at  # (heights in metres, as the loader reads them)
+
+    recs = [(block.id, read_project_at(project, block)) for block in project.blocks]
+    ids = [r.image_id.astype(str) for _, r in recs]
+    if len(recs) > 1:
+        uniq, counts = np.unique(np.concatenate(ids), return_counts=True)
+        shared = uniq[counts > 1]
+        ids = [np.where(np.isin(i, shared), np.char.add(f"{b}/", i), i)
+               for i, (b, _) in zip(ids, recs)]
+    return recs, ids
+
+
+def project_at_cameras(project: Project) -> tuple[np.ndarray, np.ndarray]:
+    """Ids (as :func:`project_at` names them) and the camera of each image of a rig
+    project's AT (io/rig_assign.py)."""
+    recs, ids = _at_of_blocks(project)
+    return np.concatenate(ids), np.concatenate([r.camera for _, r in recs]).astype(str)
+
+
 def project_at(project: Project) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Ids, projection centres and omega, phi, kappa of the project's AT (all blocks).
 
@@ -286,15 +308,7 @@ def project_at(project: Project) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def project_at_blocks(project: Project
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`project_at` with the block id of each image: ids, blocks, centres, angles."""
-    from .loader import read_project_at  # (heights in metres, as the loader reads them)
-
-    recs = [(block.id, read_project_at(project, block)) for block in project.blocks]
-    ids = [r.image_id.astype(str) for _, r in recs]
-    if len(recs) > 1:
-        uniq, counts = np.unique(np.concatenate(ids), return_counts=True)
-        shared = uniq[counts > 1]
-        ids = [np.where(np.isin(i, shared), np.char.add(f"{b}/", i), i)
-               for i, (b, _) in zip(ids, recs)]
+    recs, ids = _at_of_blocks(project)
     blocks = np.concatenate([np.full(len(i), b, dtype=object) for i, (b, _) in zip(ids, recs)])
     return (np.concatenate(ids), blocks.astype(str),
             np.concatenate([r.xyz_m for _, r in recs]),
@@ -486,7 +500,8 @@ def georef_project(
     s_pos, s_att = _sigmas(project, sigma_position_m, sigma_attitude_deg)
     kw = dict(crs=project.crs, apply_shifts=apply_shifts, sigma_position_m=s_pos,
               sigma_attitude_deg=s_att)
-    eo = georef(nav, cal, frame=frame, ltp_origin_deg=origin, **kw)
+    eo = georef_images(project, calibration, nav, cal, warnings, frame=frame,
+                       ltp_origin_deg=origin, **kw)  # a rig: each image's head
     result = None
     if check and not navigation_paths:
         same = frame == project.at["frame"] and ltp_origin_deg is None
@@ -512,8 +527,8 @@ def check_project(project: Project, calibration: dict, *, apply_shifts: bool = F
         if nav is None:
             nav, _ = project_navigation(project)
         frame, origin = _frame_of(project, calibration, project.at["frame"])
-        eo = georef(nav, cal, frame=frame, ltp_origin_deg=origin, crs=project.crs,
-                    apply_shifts=apply_shifts)
+        eo = georef_images(project, calibration, nav, cal, warnings, frame=frame,
+                           ltp_origin_deg=origin, crs=project.crs, apply_shifts=apply_shifts)
     ids, xyz, opk = project_at(project)
     result = georef_check(eo, ids, xyz, opk, shifts_applied=apply_shifts)
     result.warnings = warnings

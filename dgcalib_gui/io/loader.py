@@ -29,13 +29,12 @@ from ..core.frames import (
 )
 from ..core.geometry import Observations
 from ..errors import InputError
-from . import formats
+from . import formats, rig_assign
 from .at_readers import ATRecords, read_at
 from .checks import input_warnings
 from .formats import TRAJECTORY_FORMATS, HeightUnit
 from .input_files import MAX_TEXT_BYTES, regular_file
 from .navigation_readers import NavigationRecords, read_navigation
-from . import rig_assign
 from .project import Block, Project
 from .project_rig import camera_ids
 from .text_columns import id_keys
