@@ -5,7 +5,8 @@ project (inputs) and the georef check. No Qt: the plots are inline SVG from
 :mod:`.svg_plots`. Sections (``<section id=...>``): ``project``, ``inputs``,
 ``frames``, ``boresight``, ``strips``, ``system``, ``outliers``, ``figures``
 (``fig5``, ``fig6``, ``fig6t``: along / across track, with ``track-table``),
-``georef-check``, ``warnings``, ``software``.
+``georef-check``, ``warnings``, ``software``; a rig's ``cameras`` and ``rig`` after
+``boresight`` (:mod:`.report_rig`).
 """
 
 from __future__ import annotations
@@ -462,6 +463,12 @@ def _check(checks: list[GeorefCheck]) -> str:
               "rotations about the AT camera's x, y, z axes.</p>")
 
 
+def _rig_sections(calib: dict) -> list[str]:
+    from .report_rig import rig_sections
+
+    return rig_sections(calib)
+
+
 def report_html(calibration: dict, project=None, checks: list[GeorefCheck] | None = None,
                 warnings: list[str] | None = None, now: str | None = None) -> str:
     """The report as one HTML string (see the module docstring for the sections)."""
@@ -482,6 +489,7 @@ def report_html(calibration: dict, project=None, checks: list[GeorefCheck] | Non
         _section("inputs", "Inputs and counts", _inputs(c, project)),
         _section("frames", "Frames and conventions", _frames(c)),
         _section("boresight", "Boresight misalignment", _boresight(c)),
+        *_rig_sections(c),  # a rig: one per head, the rig table (io/report_rig.py)
         _section("strips", "Boresight and projection centres per strip", _strips(c)),
         _section("system", "System calibration", _system(c)),
         _section("outliers", "Outliers", _outliers(c)),
