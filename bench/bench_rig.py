@@ -92,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=5)
     args = ap.parse_args(argv)
     rows = time_cases(args.images, args.runs)
-    print(f"| case | images | runs | median (s) | min (s) |")
+    print("| case | images | runs | median (s) | min (s) |")
     print("|---|---|---|---|---|")
     for name, n, ts in rows:
         print(f"| {name} | {n:,} | {len(ts)} | {statistics.median(ts):.3f} | {min(ts):.3f} |")

@@ -108,3 +108,33 @@ def test_paired_cross_covariance_from_common_exposures():
     np.testing.assert_allclose(np.diag(C2) * n * (n // 2), 0.002**2 * (n // 2), rtol=0.15)
     # two images of one head at one time: not paired
     assert paired_cross_covariance(np.r_[t[:5], t[0]], dev_r[:6], t, dev_c) == (None, 0)
+
+
+def test_block_sparse_lever_columns_equal_the_dense_design():
+    """The rig's lever-arm normal equations summed head by head = the dense design's."""
+    from dgcalib_gui.core.system_rig import RigColumns
+
+    rng = np.random.default_rng(2)
+    n, groups = 60, 4
+    R = np.linalg.qr(rng.standard_normal((n, 3, 3)))[0]
+    camera = rng.integers(0, 3, n)
+    camera[camera == 1] = 2  # head 1 has no image: no columns
+    names: list[str] = []
+    missing, cols = RigColumns.build(R, camera, ["A", "B", "C"], names)
+    assert missing == {"B"} and names == ["dl_x:A", "dl_y:A", "dl_z:A", "dl_x:C", "dl_y:C",
+                                          "dl_z:C"]
+    G = cols.dense()
+    W, r = rng.uniform(0.5, 2, (n, 3)), rng.standard_normal((n, 3))
+    N, b = cols.normal(W, r)
+    np.testing.assert_allclose(N, np.einsum("nkp,nk,nkq->pq", G, W, G), atol=1e-12)
+    np.testing.assert_allclose(b, np.einsum("nkp,nk,nk->p", G, W, r), atol=1e-12)
+    g, tau = rng.integers(0, groups, n), rng.standard_normal(n)
+    C = cols.coupling(W, g, groups, tau, 6)
+    for k in range(3):
+        np.testing.assert_allclose(C[:, k], [np.sum((G * W[:, :, None])[g == j, k], axis=0)
+                                             for j in range(groups)], atol=1e-12)
+        np.testing.assert_allclose(C[:, 3 + k], [np.sum(((G * W[:, :, None])[:, k]
+                                                         * tau[:, None])[g == j], axis=0)
+                                                 for j in range(groups)], atol=1e-12)
+    x = rng.standard_normal(6)
+    np.testing.assert_allclose(cols.fit(x), G @ x, atol=1e-12)

@@ -43,7 +43,7 @@ import numpy as np
 
 from .rotations import wrap_rad
 from .stats import chi2_critical, chi2_sf, t_critical
-from .system_rig import _prefer_reference, _rig_lever_columns, _rig_lever_parameters
+from .system_rig import RigColumns, _prefer_reference, _rig_lever_parameters
 from .time_delay import TIME_DELAY_MODES, TimeDelay, TimeDelayResult, dt_reason, nav_weights
 
 __all__ = ["TIME_DELAY_MODES", "TimeDelay", "TimeDelayResult", "estimate_system", "nav_weights"]
@@ -269,12 +269,14 @@ def estimate_system(
     cols: list[np.ndarray] = []
     rig = camera_index is not None
     no_image: set[str] = set()
+    lever_block = None
     if settings.lever_arm and not rig:
         for j in range(3):
             names.append(LEVER_NAMES[j])
             cols.append(R_b_enu[sel][:, :, j])
     elif settings.lever_arm:
-        no_image = _rig_lever_columns(R_b_enu[sel], camera_index[sel], camera_ids, names, cols)
+        no_image, lever_block = RigColumns.build(R_b_enu[sel], camera_index[sel], camera_ids,
+                                                 names)
     heights_known = height_above_ground_m is not None and np.all(
         np.isfinite(height_above_ground_m[sel]))
     n_heights = 0
@@ -313,7 +315,11 @@ def estimate_system(
                 names.append(f"dt:{bid}")
                 cols.append(-v * (bsel == b)[:, None])
     p = len(names)
-    G = np.stack(cols, axis=-1) if p else np.zeros((n, 3, 0))
+    # a rig's lever arms alone: block-sparse columns, summed head by head (system_rig)
+    sparse = lever_block is not None and not cols
+    G = np.stack(cols, axis=-1) if cols else np.zeros((n, 3, 0))
+    if lever_block is not None and not sparse:  # the heads' block first, as in ``names``
+        G = np.concatenate([lever_block.dense(), G], axis=-1)
 
     # ---- nuisance parameters per group: X_i (n, 3, q) ------------------------
     group, group_ids = _groups(model, strip_index[sel], block_index[sel], strip_ids, block_ids)
@@ -331,9 +337,12 @@ def estimate_system(
             tau = np.zeros(n)
     q = 0 if group is None else (6 if drift else 3)
 
-    WG = G * W[:, :, None]
-    Ngg = np.einsum("nkp,nkq->pq", WG, G)
-    bg = np.einsum("nkp,nk->p", WG, r)
+    if sparse:
+        Ngg, bg = lever_block.normal(W, r)
+    else:
+        WG = G * W[:, :, None]
+        Ngg = np.einsum("nkp,nkq->pq", WG, G)
+        bg = np.einsum("nkp,nk->p", WG, r)
     diag_full = np.diag(Ngg).copy()
     if q:
         # X_i = [I, tau_i I]; with a diagonal W_i the group sums are weighted moments.
@@ -346,10 +355,11 @@ def estimate_system(
                 Nnn[:, k, 3 + k] = Nnn[:, 3 + k, k] = np.bincount(group, W[:, k] * tau,
                                                                   n_groups)
                 Nnn[:, 3 + k, 3 + k] = np.bincount(group, W[:, k] * tau * tau, n_groups)
-        Nng = np.zeros((n_groups, q, p))
+        Nng = np.zeros((n_groups, q, p)) if not sparse else \
+            lever_block.coupling(W, group, n_groups, tau if drift else None, q)
         bn = np.zeros((n_groups, q))
         for k in range(3):
-            for j in range(p):
+            for j in range(0 if sparse else p):
                 Nng[:, k, j] = np.bincount(group, WG[:, k, j], n_groups)
                 if drift:
                     Nng[:, 3 + k, j] = np.bincount(group, WG[:, k, j] * tau, n_groups)
@@ -420,7 +430,7 @@ def estimate_system(
     if q:
         Nng_k = Nng[:, :, keep]
         xn = np.einsum("gqr,gr->gq", Ninv, bn - np.einsum("gqp,p->gq", Nng_k, x[keep]))
-    fitted = np.einsum("nkp,p->nk", G, x)
+    fitted = lever_block.fit(x) if sparse else np.einsum("nkp,p->nk", G, x)
     if q:
         fitted = fitted + xn[group, :3]
         if drift:

@@ -24,21 +24,72 @@ LEVER_NAMES = ("dl_x", "dl_y", "dl_z")
 PREFER_REFERENCE = 0.5
 
 
-def _rig_lever_columns(R_b_enu: np.ndarray, camera: np.ndarray, camera_ids: list[str],
-                       names: list[str], cols: list[np.ndarray]) -> set[str]:
-    """Append the per-head lever-arm columns (``dl_x:<id>`` ...) of the used images
-    (``R_b_enu`` and ``camera`` already of those); returns the heads without an image
-    (no columns: not determinable)."""
-    missing = set()
-    for c, cid in enumerate(camera_ids):
-        mine = camera == c
-        if not mine.any():
-            missing.add(cid)
-            continue
-        for j in range(3):
-            names.append(f"{LEVER_NAMES[j]}:{cid}")
-            cols.append(R_b_enu[:, :, j] * mine[:, None])
-    return missing
+class RigColumns:
+    """The per-head lever-arm columns of the used images, block-sparse.
+
+    Image ``i`` of head ``h`` has ``R_b^l`` (``R[i]``, ``(3, 3)``) in the three columns
+    ``3 k_h .. 3 k_h + 2`` (``k_h`` the head's place among the heads with images) and
+    zeros elsewhere; the normal equations are summed head by head on the compact
+    ``(n, 3, 3)`` arrays (the dense ``(n, 3, 3 H)`` design is five times larger for a
+    five-head rig, and most of it zero).
+    """
+
+    def __init__(self, R: np.ndarray, slot: np.ndarray, n_heads: int) -> None:
+        self.R, self.slot, self.n_heads = R, slot, n_heads
+        self.rows = [np.flatnonzero(slot == k) for k in range(n_heads)]
+
+    @classmethod
+    def build(cls, R_b_enu: np.ndarray, camera: np.ndarray, camera_ids: list[str],
+              names: list[str]) -> tuple[set[str], RigColumns]:
+        """From the used images' ``R_b_enu`` and head index; appends ``dl_x:<id>`` ... to
+        ``names``; returns the heads without an image (no columns) and the columns."""
+        counts = np.bincount(camera, minlength=len(camera_ids))
+        heads = [c for c in range(len(camera_ids)) if counts[c]]
+        missing = {camera_ids[c] for c in range(len(camera_ids)) if not counts[c]}
+        for c in heads:
+            names += [f"{LEVER_NAMES[j]}:{camera_ids[c]}" for j in range(3)]
+        place = np.full(len(camera_ids), -1, np.intp)
+        place[heads] = np.arange(len(heads))
+        return missing, cls(R_b_enu, place[camera], len(heads))
+
+    def dense(self) -> np.ndarray:
+        """The ``(n, 3, 3 H)`` design (for a system with other global parameters)."""
+        G = np.zeros((self.R.shape[0], 3, 3 * self.n_heads))
+        for k, rows in enumerate(self.rows):
+            G[rows, :, 3 * k:3 * k + 3] = self.R[rows]
+        return G
+
+    def normal(self, W: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``G^T W G`` (block diagonal) and ``G^T W r``."""
+        p = 3 * self.n_heads
+        N, b = np.zeros((p, p)), np.zeros(p)
+        for k, rows in enumerate(self.rows):
+            a = self.R[rows] * W[rows][:, :, None]
+            sl = slice(3 * k, 3 * k + 3)
+            N[sl, sl] = np.einsum("nkp,nkq->pq", a, self.R[rows])
+            b[sl] = np.einsum("nkp,nk->p", a, r[rows])
+        return N, b
+
+    def coupling(self, W: np.ndarray, group: np.ndarray, n_groups: int,
+                 tau: np.ndarray | None, q: int) -> np.ndarray:
+        """``X^T W G`` per shift group, ``(n_groups, q, p)`` (``tau``: the drift's
+        times, None without drifts)."""
+        out = np.zeros((n_groups, q, 3 * self.n_heads))
+        for h, rows in enumerate(self.rows):
+            a = self.R[rows] * W[rows][:, :, None]
+            g = group[rows]
+            for k in range(3):
+                for j in range(3):
+                    out[:, k, 3 * h + j] = np.bincount(g, a[:, k, j], n_groups)
+                    if tau is not None:
+                        out[:, 3 + k, 3 * h + j] = np.bincount(g, a[:, k, j] * tau[rows],
+                                                               n_groups)
+        return out
+
+    def fit(self, x: np.ndarray) -> np.ndarray:
+        """``G x`` per image, ``(n, 3)``."""
+        per_head = x[:3 * self.n_heads].reshape(self.n_heads, 3)
+        return np.einsum("nkj,nj->nk", self.R, per_head[self.slot])
 
 
 def _prefer_reference(names: list[str], keep: list[int], score: np.ndarray, worst: int,
