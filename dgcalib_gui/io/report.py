@@ -22,6 +22,7 @@ from ..core.along_track import along_track_components
 from ..core.georef import GON_PER_DEG, GeorefCheck
 from ..core.strips import compass
 from .atomic import atomic_write_text
+from .project_rig import at_files as at_files_of
 from .svg_plots import (
     DIRECTION_HEX,
     DIRECTIONS,
@@ -114,7 +115,9 @@ def _inputs(calib: dict, project) -> str:
         brows = []
         for b in project.blocks:
             at, nav = b.at, b.navigation
-            brows.append([escape(b.id), escape(str(b.raw["at"]["path"])),
+            at_files = "; ".join(str(p) if cam is None else f"camera {cam}: {p}"
+                                 for cam, p, _ in at_files_of(b))  # (a rig's at.files)
+            brows.append([escape(b.id), escape(at_files),
                           f"{escape(at['format'])}, {escape(at['angle_unit'])}",
                           escape(str(b.raw["navigation"]["path"])),
                           f"{escape(nav['format'])}, {escape(nav['crs'])}, "
