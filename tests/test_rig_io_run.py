@@ -11,7 +11,6 @@ import hashlib
 import json
 import re
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -258,3 +257,30 @@ def test_one_camera_calibration_file_is_byte_identical(tmp_path):
     assert list(calib) == ONE_CAMERA_KEYS
     assert list(calib["images"][0]) == ["id", "strip", "time", "used", "outlier",
                                         "angles_deg", "pc_residual_m"]
+
+
+def test_a_head_with_too_few_images_is_reported_not_divided_by(tmp_path, capsys):
+    """Camera 4 has no image, camera 3 one: no estimate and no sigma, each named (the
+    core's notes in the warnings and in cameras[].notes), written as nulls."""
+    project = write_rig(tmp_path / "few", "column")
+    data = json.loads(project.read_text())
+    data["cameras"].append({"id": "4", "mounting": HEADS[0].mounting.tolist()})
+    project.write_text(json.dumps(data))
+    at = project.parent / "at.txt"
+    lines = at.read_text().splitlines(keepends=True)
+    at.write_text("".join([t for t in lines if not t.startswith("3_")]
+                          + [next(t for t in lines if t.startswith("3_"))]))
+    out = tmp_path / "cal.json"
+    assert main(["calibrate", str(project), "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "warning: camera 4: no image of this camera in the data: no estimate" in text
+    assert "warning: camera 3: only one image is used: its sigma is unknown" in text
+    assert "nan" not in text.lower()
+    calib = read_calibration(out)
+    cams = {c["id"]: c for c in calib["cameras"]}
+    assert cams["4"]["boresight"] == {"ex_deg": None, "ey_deg": None, "ez_deg": None,
+                                      "sigma_deg": [None, None, None], "n_images": 0}
+    assert cams["4"]["notes"] == ["camera 4: no image of this camera in the data: no estimate"]
+    assert cams["3"]["n_used"] == 1 and cams["3"]["boresight"]["sigma_deg"] == [None] * 3
+    assert None not in [cams["3"]["boresight"][k] for k in ("ex_deg", "ey_deg", "ez_deg")]
+    assert b"NaN" not in out.read_bytes()

@@ -45,7 +45,7 @@ def rig_lines(result) -> list[str]:
         lines.append(f"  {c.id:{w}}{'y' if c.enabled else 'n':>3} {c.n_images:5d} "
                      f"{c.n_used:5d} {_f(a[0])} {_f(a[1])} {_f(a[2])}  {_f(s[0], 8)} "
                      f"{_f(s[1], 8)} {_f(s[2], 8)}{_lever(c)}")
-        lines += [f"  note: {n}" for n in c.notes]
+        # (a head's notes, "camera X: too few images ...", are in the warnings below)
     if rig is not None:
         lines += ["", f"rig check: each head relative to camera {rig.reference} (deviation "
                   "from the nominal relative rotation, body axes), degrees:",
