@@ -284,3 +284,30 @@ def test_a_head_with_too_few_images_is_reported_not_divided_by(tmp_path, capsys)
     assert cams["3"]["n_used"] == 1 and cams["3"]["boresight"]["sigma_deg"] == [None] * 3
     assert None not in [cams["3"]["boresight"][k] for k in ("ex_deg", "ey_deg", "ez_deg")]
     assert b"NaN" not in out.read_bytes()
+
+
+def test_two_blocks_one_by_pattern_one_by_column(tmp_path, capsys):
+    """Each block gives its images' cameras its own way; ids in both blocks are named
+    BLOCK/ID by the loader and georef still finds each image's head."""
+    a = write_rig(tmp_path / "a", "pattern")
+    b = write_rig(tmp_path / "b", "column", sim=simulate(seed=9))
+    da, db = json.loads(a.read_text()), json.loads(b.read_text())
+    project = {k: v for k, v in da.items() if k not in ("at", "navigation")}
+    project["blocks"] = [
+        {"id": "A", "at": {**da["at"], "path": "a/at.txt"},
+         "navigation": {**da["navigation"], "path": "a/nav.txt"}},
+        {"id": "B", "at": {**db["at"], "path": "b/at.txt"},
+         "navigation": {**db["navigation"], "path": "b/nav.txt"}}]
+    path = tmp_path / "p.dgcal"
+    path.write_text(json.dumps(project))
+    data = load_project_data(Project.load(path))
+    ids = data.obs.image_id.tolist()
+    assert data.obs.camera.tolist() == [i.split("/")[-1].split("_")[0] for i in ids]
+    assert sum(i.startswith("B/") for i in ids) == 111
+    cal = tmp_path / "cal.json"
+    assert main(["calibrate", str(path), "-o", str(cal)]) == 0
+    assert main(["georef", str(path), "--calibration", str(cal), "-o",
+                 str(tmp_path / "eo.txt")]) == 0
+    text = capsys.readouterr().out
+    rms = float(re.search(r"rotation angle of R_AT\^T R_georef: RMS ([0-9.]+)", text).group(1))
+    assert rms < 0.02 and "222 images" in text

@@ -38,42 +38,66 @@ def is_rig_calibration(calib: dict) -> bool:
     return isinstance(calib, dict) and bool(calib.get("cameras"))
 
 
-def image_cameras(project: Project, calib: dict, image_id: np.ndarray) -> np.ndarray:
-    """The head of each image (see the module notes); InputError naming an image whose
-    head is not known."""
-    ids = np.asarray(image_id).astype(str)
-    at_raw = project.blocks[0].raw.get("at") or {}
-    pattern = at_raw.get("camera_pattern") if has_rig(project.data) else None
-    if pattern is not None:
-        import re
+def _pattern_cameras(project: Project, block, ids: list[str], pattern: str) -> list[str]:
+    import re
 
-        compiled = re.compile(pattern)
-        found = [m.group("camera") if (m := compiled.fullmatch(i)) else None
-                 for i in ids.tolist()]
-        missing = [k for k, c in enumerate(found) if c is None]
-        if missing:
-            raise InputError(project.path, f"image {ids[missing[0]]!r}: {project.blocks[0].prefix}"
-                             f"at.camera_pattern {pattern!r} does not match the whole id "
-                             f"({len(missing)} of {len(ids)} images): its camera is not known")
-        return np.array(found, dtype=str)
-    known: dict[str, str] = {}
-    source = "the calibration's images[].camera"
-    if has_rig(project.data):
-        from .eo_export import project_at_cameras
+    compiled = re.compile(pattern)
+    found = [m.group("camera") if (m := compiled.fullmatch(i)) else None for i in ids]
+    missing = [k for k, c in enumerate(found) if c is None]
+    if missing:
+        raise InputError(project.path, f"image {ids[missing[0]]!r}: {block.prefix}"
+                         f"at.camera_pattern {pattern!r} does not match the whole id "
+                         f"({len(missing)} of {len(ids)} images): its camera is not known")
+    return found  # type: ignore[return-value]
 
-        at_ids, at_cameras = project_at_cameras(project)
-        known = dict(zip(at_ids.tolist(), at_cameras.tolist()))
-        source = "the project's AT (at.columns.camera or at.files)"
-    else:
-        images = calib.get("images") or []
-        known = {str(im["id"]): str(im["camera"]) for im in images if "camera" in im}
-    out = np.array([known.get(i, "") for i in ids.tolist()], dtype=str)
-    unknown = np.flatnonzero(out == "")
-    if unknown.size:
-        raise InputError(project.path, f"image {ids[unknown[0]]!r}: its camera is not in "
-                         f"{source} ({unknown.size} of {len(ids)} images); give "
-                         "at.camera_pattern to georeference images the AT does not list")
-    return out
+
+def image_cameras(project: Project, calib: dict, nav: NavigationInput) -> np.ndarray:
+    """The head of each image to georeference (see the module notes); InputError naming
+    an image whose head is not known. The project's own navigation (``nav.block``
+    known): each block's way; other flights: the first block's pattern, else the AT's
+    or the calibration's cameras by id."""
+    ids = np.asarray(nav.image_id).astype(str)
+    out = np.full(len(ids), "", dtype=object)
+    rig = has_rig(project.data)
+    blocks = {b.id: b for b in project.blocks}
+    todo = np.ones(len(ids), bool)
+    if rig:
+        if nav.block is not None:  # each block's own pattern, ids without "BLOCK/"
+            block_of = np.asarray(nav.block).astype(str)
+            for bid, block in blocks.items():
+                pattern = (block.raw.get("at") or {}).get("camera_pattern")
+                rows = np.flatnonzero(block_of == bid)
+                if pattern is None or not rows.size:
+                    continue
+                own = [i[len(bid) + 1:] if i.startswith(f"{bid}/") else i
+                       for i in ids[rows].tolist()]
+                out[rows] = _pattern_cameras(project, block, own, pattern)
+                todo[rows] = False
+        else:
+            first = project.blocks[0]
+            pattern = (first.raw.get("at") or {}).get("camera_pattern")
+            if pattern is not None:
+                return np.array(_pattern_cameras(project, first, ids.tolist(), pattern),
+                                dtype=str)
+    if todo.any():
+        if rig:
+            from .eo_export import project_at_cameras
+
+            at_ids, at_cameras = project_at_cameras(project)
+            known = dict(zip(at_ids.tolist(), at_cameras.tolist()))
+            source = "the project's AT (at.columns.camera or at.files)"
+        else:
+            known = {str(im["id"]): str(im["camera"]) for im in calib.get("images") or []
+                     if "camera" in im}
+            source = "the calibration's images[].camera"
+        rows = np.flatnonzero(todo)
+        out[rows] = [known.get(i, "") for i in ids[rows].tolist()]
+        unknown = rows[out[rows] == ""]
+        if unknown.size:
+            raise InputError(project.path, f"image {str(ids[unknown[0]])!r}: its camera is "
+                             f"not in {source} ({unknown.size} of {len(ids)} images); give "
+                             "at.camera_pattern to georeference images the AT does not list")
+    return out.astype(str)
 
 
 def camera_parameters_of(project: Project, calib: dict, base: CalibrationParameters,
@@ -147,7 +171,7 @@ def georef_images(project: Project, calib: dict, nav: NavigationInput,
     per_camera, notes = camera_parameters_of(project, calib, cal)
     if warnings is not None:
         warnings += notes
-    camera = image_cameras(project, calib, nav.image_id)
+    camera = image_cameras(project, calib, nav)
     try:
         return georef_cameras(nav, camera, per_camera, **kwargs)
     except ValueError as exc:  # an image of a head the calibration does not give
