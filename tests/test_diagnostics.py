@@ -123,7 +123,7 @@ def test_drone_strip_with_reversed_yaw_is_left_out():
 
 def test_sample_projects_give_no_diagnostic():
     names = sorted(p.parent.name for p in SAMPLES.glob("*/project.dgcal"))
-    assert len(names) == 8
+    assert len(names) == 9  # (oeepe_rig_5heads: a five-head rig, issue 19)
     for name in names:
         project = Project.load(SAMPLES / name / "project.dgcal")
         s = project.settings()

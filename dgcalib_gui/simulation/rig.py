@@ -91,6 +91,9 @@ class RigConfig:
     #: one GNSS shift for the whole flight (local ENU, m) instead of the block's
     #: per-strip shifts (:func:`.system_effects.apply_system_effects`)
     common_shift_enu_m: Vec3 | None = None
+    #: AT attitude gross errors ``(head id, exposure index, rotation vector deg)``, applied
+    #: as ``R_c^m exp([v]x)`` (camera frame) to that head's image only
+    at_gross: tuple[tuple[str, int, Vec3], ...] = ()
 
 
 @dataclass
@@ -151,8 +154,15 @@ def simulate_rig(cfg: RigConfig) -> RigSimulation:
     R_b_e = enu_to_ecef_matrix(lat0, lon0) @ (NED_TO_ENU @ R_b_n)
     shape = (len(cfg.heads), n_e, 3)
     pc, opk, at, opk_t = (np.empty(shape) for _ in range(4))
+    ids = [head.id for head in cfg.heads]
+    for hid, _, _ in cfg.at_gross:
+        if hid not in ids:
+            raise ValueError(f"at_gross: no head {hid!r}")
     for h, head in enumerate(cfg.heads):
         n_at = rng.standard_normal((n_e, 3)) * np.radians(c.sigma_at_deg)
+        for hid, k, v in cfg.at_gross:
+            if hid == head.id:
+                n_at[k] += np.radians(np.asarray(v, float))
         n_pc = rng.standard_normal((n_e, 3)) * np.asarray(c.sigma_at_pos_m)
         pc[h] = flight.imu_ecef_m + R_b_e @ np.asarray(head.lever_cam_m, float)
         llh = ecef_to_geodetic(pc[h], grid.ell)
