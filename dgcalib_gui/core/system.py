@@ -42,16 +42,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .rotations import wrap_rad
-from .stats import chi2_critical, chi2_sf, t_critical
+from .stats import chi2_critical, chi2_sf
+from .system_drift import ALPHA, DriftEstimate, boresight_drift
 from .system_rig import RigColumns, _prefer_reference, _rig_lever_parameters
 from .time_delay import TIME_DELAY_MODES, TimeDelay, TimeDelayResult, dt_reason, nav_weights
 
-__all__ = ["TIME_DELAY_MODES", "TimeDelay", "TimeDelayResult", "estimate_system", "nav_weights"]
+__all__ = ["ALPHA", "TIME_DELAY_MODES", "DriftEstimate", "TimeDelay", "TimeDelayResult",
+           "boresight_drift", "estimate_system", "nav_weights"]
 
 SHIFT_MODELS = ("none", "common", "block", "strip", "strip-drift")
 VIF_MAX = 100.0
 R_MAX = math.sqrt(1.0 - 1.0 / VIF_MAX)
-ALPHA = 0.01
 LEVER_NAMES = ("dl_x", "dl_y", "dl_z")
 
 
@@ -84,15 +85,6 @@ class ShiftEstimate:
     sigma_m: np.ndarray            # (3,)
     drift_m_per_h: np.ndarray | None = None
     drift_sigma_m_per_h: np.ndarray | None = None
-
-
-@dataclass
-class DriftEstimate:
-    block: str
-    value_deg_per_h: np.ndarray     # (3,)
-    sigma_deg_per_h: np.ndarray     # (3,)
-    significant: np.ndarray         # (3,) bool
-    duration_h: float
 
 
 @dataclass
@@ -491,40 +483,6 @@ def estimate_system(
     after[sel] = v_res
     return SystemResult(model, lever, dc, shifts, sigma0, n, after, notes=notes,
                         time_delay=time_delay, weighting=weighting, camera_lever_arm=by_camera)
-
-
-def boresight_drift(per_image_rad: np.ndarray, block_angles_rad: np.ndarray,
-                    time_s: np.ndarray, used: np.ndarray, block_index: np.ndarray,
-                    block_ids: list[str], alpha: float = ALPHA) -> list[DriftEstimate]:
-    """Linear trend in time of each per-image angle, per block (degrees per hour).
-
-    The slope of ``e_i - e_block`` (wrapped) against ``t_i - mean(t)`` by least
-    squares; its sigma from the residual scatter with ``m - 2`` degrees of freedom
-    (``m`` images in the block); significant when ``|slope| > t_(m-2) sigma`` with
-    ``t_(m-2)`` Student's two-sided critical value at ``alpha``
-    (:func:`.stats.t_critical`): with normal residuals ``slope / sigma`` is ``t`` with
-    ``m - 2`` dof, so the false-alarm rate is ``alpha`` exactly (the normal ``z`` gave
-    1.6 % at 30 images and 3.3 % at 10 for a 1 % level).
-    """
-    out = []
-    for b, bid in enumerate(block_ids):
-        m = used & (block_index == b) & np.isfinite(time_s)
-        if m.sum() < 3:
-            continue
-        t = (time_s[m] - time_s[m].mean()) / 3600.0
-        sxx = float(np.sum(t * t))
-        if sxx <= 0:
-            continue
-        y = np.degrees(wrap_rad(per_image_rad[m] - block_angles_rad[b]))
-        slope = (t @ (y - y.mean(axis=0))) / sxx
-        res = y - y.mean(axis=0) - np.outer(t, slope)
-        dof = int(m.sum()) - 2
-        s = np.sqrt(np.sum(res**2, axis=0) / dof)
-        sigma = s / math.sqrt(sxx)
-        critical = t_critical(alpha, dof)
-        out.append(DriftEstimate(bid, slope, sigma, np.abs(slope) > critical * sigma,
-                                 float(t.max() - t.min())))
-    return out
 
 
 def strip_consistency(strip_angles_rad: np.ndarray, strip_sigma_rad: np.ndarray,
