@@ -235,12 +235,41 @@ def test_bad_cameras_are_refused(sim):
     with pytest.raises(ValueError, match="camera.*Q.*not in cameras"):
         calibrate(replace(obs, camera=np.where(obs.camera == "L", "Q", obs.camera)),
                   settings(sim))
-    with pytest.raises(ValueError, match="time_delay is not supported with cameras"):
-        st = settings(sim)
-        st.system.time_delay = "one"
-        calibrate(obs, st)
     with pytest.raises(ValueError, match="reference_camera 'Z'"):
         calibrate(obs, settings(sim, reference_camera="Z"))
+
+
+def test_one_time_delay_shared_by_the_heads():
+    """The events are 15 ms late for every head (one event line): one dt, from the
+    heads' velocities head by head; the reference's forward lever arm goes with it."""
+    sim = simulate_rig(replace(CFG, common_shift_enu_m=(0.12, -0.08, 0.15),
+                               time_delay_s=0.015))
+    st = settings(sim, "common")
+    st.system.time_delay = "one"
+    obs = rig_observations(sim)
+    res = quiet_calibrate(obs, st)
+    (d,) = res.system.time_delay.delays
+    assert d.determinable and abs(d.value_s - 0.015) < 3 * d.sigma_s and d.sigma_s < 0.0005
+    assert res.system.time_delay.velocity_source == "neighbouring images"
+    assert not res.cameras[0].lever_arm[0].determinable
+    assert "time delay" in res.cameras[0].lever_arm[0].reason
+    for head, cr in zip(sim.heads[1:], res.cameras[1:]):
+        p = cr.lever_arm[0]  # relative to the reference's given (true) one
+        assert p.determinable and abs(p.value - DL[head.id][0]) < 3 * p.sigma
+    assert not any(x.code == "time-delay" for x in res.diagnostics)
+    st.system.time_delay = "off"  # not estimated: the diagnostic says so
+    assert any(x.code == "time-delay" for x in quiet_calibrate(obs, st).diagnostics)
+    # navigation from a trajectory: the second pass re-takes the attitude at t + dt
+    st.system.time_delay = "one"
+    moved = []
+
+    def reorient(shift_s, rows):
+        moved.append(shift_s)
+        return obs.nav_rph_rad[rows]
+    two = quiet_calibrate(replace(obs, reorient=reorient), st)
+    td = two.system.time_delay
+    assert moved == [pytest.approx(d.value_s)] and td.attitude_reinterpolated
+    np.testing.assert_allclose(td.boresight_change_rad, 0.0, atol=1e-12)
 
 
 def test_reference_camera_chosen(sim):

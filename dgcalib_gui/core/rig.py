@@ -31,8 +31,9 @@ from .boresight import grouped_mean_std
 from .diagnostics import Diagnostic, ImplausibleInput
 from .geometry import Observations, compute_geometry
 from .rig_check import RelativeRotation, RigCheck, check_mounting, deviation_of, rig_check
-from .rotations import is_rotation, xyz_to_matrix
+from .rotations import is_rotation, wrap_rad, xyz_to_matrix
 from .system import DriftEstimate, Parameter, StripConsistency, SystemSettings, estimate_system
+from .time_delay import describe_velocity, exposure_velocity, pass_progress, reoriented
 
 __all__ = ["CameraResult", "CameraSettings", "RelativeRotation", "RigCheck", "calibrate_rig",
            "camera_indices", "validate_cameras"]
@@ -158,7 +159,7 @@ def _sub_settings(settings, cam: CameraSettings, image_ids: np.ndarray):
 
 
 def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
-                  geometry=None):
+                  geometry=None, _first_pass=None):
     """The calibration of a rig (see the module notes); returns a ``CalibrationResult``.
 
     For a rig the result's per-image arrays cover all images (each angle against its
@@ -171,20 +172,28 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
     joint estimate (shared shifts; ``lever_arm`` the reference head's, each head's in
     ``cameras[i].lever_arm``; drift and strip consistency the reference head's).
 
+    The time delay (``system.time_delay``) is one ``dt`` (or one per block) shared by
+    the heads (one event line); the velocities are taken head by head
+    (:func:`.time_delay.exposure_velocity` on each head's images: the neighbouring
+    images of a strip are the same head's), and with navigation from a trajectory the
+    calibration runs twice as :func:`.calibration.calibrate` does.
+
     Raises
     ------
     ValueError
-        Invalid cameras, an image of an unknown camera, an unknown reference, the
-        time delay (not supported with a rig yet), a reference head without images.
+        Invalid cameras, an image of an unknown camera, an unknown reference, a
+        reference head without images.
     """
     from .calibration import CalibrationResult, _check, assign_strips, block_indices, calibrate
 
     cams = list(settings.cameras)
     validate_cameras(cams)
     ids = [c.id for c in cams]
-    if settings.system is not None and settings.system.time_delay != "off":
-        raise ValueError("system.time_delay is not supported with cameras (a rig) yet: set "
-                         "it to \"off\" (estimate the delay with one head's project)")
+    delay = settings.system is not None and settings.system.time_delay != "off"
+    two_pass = _first_pass is None and delay and obs.reorient is not None
+    given_progress = progress
+    if two_pass or _first_pass is not None:
+        progress = pass_progress(progress, _first_pass is not None)
     ref = 0
     if settings.reference_camera is not None:
         if settings.reference_camera not in ids:
@@ -272,12 +281,18 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
                            if s is not None and enabled[c]
                            and np.isfinite(s.outlier_scale[3:]).all()])
         scale = np.median(scales, axis=0) if scales.size else np.full(3, np.nan)
+        velocity, source, n_gap, n_none, why = None, "", 0, 0, ""
+        if delay:
+            velocity, source, n_gap, n_none, why = _rig_velocity(
+                obs, geometry, group, strip_index >= 0, settings, rows_of)
         system = estimate_system(
             geometry.pc_residual_m, geometry.R_b_enu, obs.time_s, used, group,
             list(strip_ids) or ["-"], block_index, block_ids,
             hag if np.all(np.isfinite(terrain)) else None, scale, settings.system,
-            nav_sigma_enu_m=obs.nav_sigma_enu_m, camera_index=camera_index, camera_ids=ids,
+            velocity_enu_m_s=velocity, nav_sigma_enu_m=obs.nav_sigma_enu_m,
+            no_velocity_reason=why, camera_index=camera_index, camera_ids=ids,
             reference_camera=ref)
+        describe_velocity(system, source, n_gap, n_none, settings.strips.max_gap_s)
         if ref_sub.system is not None:
             system.boresight_drift = ref_sub.system.boresight_drift
             system.strip_consistency = ref_sub.system.strip_consistency
@@ -318,7 +333,8 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
         found += head
         flight = {d.code for d in found}
         found += [d for d in sub.diagnostics
-                  if d.code not in _PER_HEAD_CODES and d.code not in flight]
+                  if d.code not in _PER_HEAD_CODES and d.code not in flight
+                  and not (delay and d.code == "time-delay")]
         diag_text = {str(d) for d in sub.diagnostics}
         notes = []
         for w in sub.warnings:
@@ -355,7 +371,7 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
                     [cr.angles_rad for cr in cameras], [cr.sigma_rad for cr in cameras], pairs)
     warnings += [str(d) for d in found]
     step(1.0, "done")
-    return CalibrationResult(
+    result = CalibrationResult(
         image_id=obs.image_id, time_s=obs.time_s, strip=labels, strip_index=strip_index,
         angles_rad=angles, pc_residual_m=geometry.pc_residual_m, outlier=flags["outlier"],
         excluded=flags["excluded"], included=flags["included"], used=used,
@@ -367,3 +383,38 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
         block=obs.block, blocks=ref_sub.blocks, system=system, diagnostics=found,
         camera=np.asarray(obs.camera).astype(str), camera_index=camera_index, cameras=cameras,
         rig=rig)
+    if _first_pass is not None:  # the second pass: attitude at t + dt
+        td = system.time_delay if system is not None else None
+        if td is not None:
+            td.attitude_reinterpolated = True
+            td.boresight_change_rad = wrap_rad(result.block_angles_rad
+                                               - _first_pass.block_angles_rad)
+        return result
+    moved = reoriented(obs, result, block_ids, block_index) if two_pass else None
+    if moved is None:
+        if two_pass and given_progress is not None:
+            given_progress(1.0, "done")
+        return result
+    return calibrate_rig(moved, settings, given_progress, is_cancelled, None,
+                         _first_pass=result)
+
+
+def _rig_velocity(obs: Observations, geometry, group: np.ndarray, in_strip: np.ndarray,
+                  settings, rows_of: list[np.ndarray]):
+    """:func:`.time_delay.exposure_velocity` head by head (the neighbouring images of a
+    strip are the same head's; the heads' images of one exposure share its time)."""
+    v = np.full((len(obs), 3), np.nan)
+    sources, n_gap, n_none, why = [], 0, 0, ""
+    for rows in rows_of:
+        if rows.size == 0:
+            continue
+        vh, source, gap, none, why = exposure_velocity(
+            obs.take(rows), geometry.take(rows), group[rows], in_strip[rows], settings)
+        if vh is None:
+            return None, "", 0, 0, why
+        v[rows] = vh
+        sources.append(source)
+        n_gap += gap
+        n_none += none
+    return v, (sources[0] if len(set(sources)) == 1 else " and ".join(
+        dict.fromkeys(sources))), n_gap, n_none, why

@@ -397,14 +397,16 @@ def estimate_system(
             worst = int(np.argmax(part))
             corr = float("inf")
             if rig:
-                worst = _prefer_reference(names, keep, part, worst, camera_ids, reference_camera)
+                worst = _prefer_reference(names, keep, part, worst, camera_ids, reference_camera,
+                                          1e-6)
         else:
             vif = np.diag(np.linalg.inv(C))
             worst = int(np.argmax(vif))
             if vif[worst] <= VIF_MAX:
                 break
             if rig:
-                worst = _prefer_reference(names, keep, vif, worst, camera_ids, reference_camera)
+                worst = _prefer_reference(names, keep, vif, worst, camera_ids, reference_camera,
+                                          VIF_MAX)
             corr = math.sqrt(max(0.0, 1.0 - 1.0 / vif[worst]))
         j = keep.pop(worst)
         sc = float(shift_corr[j])

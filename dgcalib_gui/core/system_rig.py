@@ -18,10 +18,12 @@ import numpy as np
 
 LEVER_NAMES = ("dl_x", "dl_y", "dl_z")
 
-#: The reference head's component is dropped instead of the worst one when its
-#: correlation figure (variance inflation, or share of the null space) is at least
-#: this fraction of the worst's.
-PREFER_REFERENCE = 0.5
+#: A component of the reference head's lever arm is dropped instead of the worst
+#: parameter when its correlation figure (variance inflation, or share of the null
+#: space) is at least this fraction of the worst's (and over the limit itself): the
+#: shifts (or the time delay) are then determined relative to the given lever arm of
+#: the reference, the other heads' lever arms relative to it as well.
+PREFER_REFERENCE = 0.1
 
 
 class RigColumns:
@@ -93,17 +95,15 @@ class RigColumns:
 
 
 def _prefer_reference(names: list[str], keep: list[int], score: np.ndarray, worst: int,
-                      camera_ids: list[str], reference: int) -> int:
-    """The position in ``keep`` to drop: the reference head's component of the worst
-    lever-arm component when its ``score`` is within :data:`PREFER_REFERENCE` of it."""
-    name = names[keep[worst]]
-    if not name.startswith("dl_") or ":" not in name:
-        return worst
-    ref_name = f"{name.split(':', 1)[0]}:{camera_ids[reference]}"
-    for k, j in enumerate(keep):
-        if names[j] == ref_name and score[k] >= PREFER_REFERENCE * score[worst]:
-            return k
-    return worst
+                      camera_ids: list[str], reference: int, floor: float = 0.0) -> int:
+    """The position in ``keep`` to drop: the reference head's lever-arm component with
+    the largest ``score`` when that is at least :data:`PREFER_REFERENCE` times the
+    worst's and over ``floor`` (the determinability limit); else ``worst``."""
+    suffix = f":{camera_ids[reference]}"
+    limit = max(floor, PREFER_REFERENCE * float(score[worst]))
+    cands = [k for k, j in enumerate(keep) if names[j].startswith("dl_")
+             and names[j].endswith(suffix) and score[k] > limit]
+    return max(cands, key=lambda k: score[k]) if cands else worst
 
 
 def _rig_lever_parameters(names: list[str], param: Callable, camera_ids: list[str],

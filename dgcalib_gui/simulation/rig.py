@@ -94,6 +94,10 @@ class RigConfig:
     #: AT attitude gross errors ``(head id, exposure index, rotation vector deg)``, applied
     #: as ``R_c^m exp([v]x)`` (camera frame) to that head's image only
     at_gross: tuple[tuple[str, int, Vec3], ...] = ()
+    #: the camera's event delay: the exposures happen ``time_delay_s`` after the logged
+    #: times, so the navigation positions (taken at the logged times) lag by ``v dt``
+    #: (``v`` from the projection centres of the strip; the attitude is left as is)
+    time_delay_s: float = 0.0
 
 
 @dataclass
@@ -144,6 +148,9 @@ def simulate_rig(cfg: RigConfig) -> RigSimulation:
         from .system_effects import apply_system_effects
 
         flight = apply_system_effects(flight, common_shift_enu_m=cfg.common_shift_enu_m)
+    if cfg.time_delay_s:
+        flight = replace(flight, nav_ecef_m=flight.nav_ecef_m
+                         - _strip_velocity_ecef(flight) * cfg.time_delay_s)
     rng = np.random.default_rng(cfg.seed)
     c = cfg.block
     grid = GridFrame(c.crs)
@@ -179,6 +186,17 @@ def simulate_rig(cfg: RigConfig) -> RigSimulation:
         opk[h] = matrix_to_opk(R_c_m @ exp_so3(n_at))
         at[h] = _ecef_to_at(pc[h] + np.einsum("nij,nj->ni", R_enu_e, n_pc), c.at_frame, grid, tp)
     return RigSimulation(cfg, flight, pc, opk, at, opk_t)
+
+
+def _strip_velocity_ecef(f: Simulation) -> np.ndarray:
+    """Velocity of the projection centres (ECEF, m/s): central differences within each
+    strip, one-sided at its ends."""
+    p, t = f.pc_ecef_m, f.time_s
+    v = np.empty_like(p)
+    for a, k in zip(f.strip_first.tolist(), f.strip_count.tolist()):
+        sl = slice(a, a + k)
+        v[sl] = np.gradient(p[sl], t[sl], axis=0) if k > 1 else 0.0
+    return v
 
 
 def rig_observations(sim: RigSimulation):
