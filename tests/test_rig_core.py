@@ -112,6 +112,20 @@ def test_each_head_boresight_lever_arm_and_relative_rotation_within_3_sigma(sim,
         assert np.all(np.abs(np.median(a, axis=0) - head.boresight_deg) < 0.005)
 
 
+def test_relative_sigma_matches_the_scatter_of_the_exposures_relative_rotations(strip_run):
+    """Independent of the propagation: each exposure's own relative rotation
+    ``R_i,N^T R_i,h`` (the navigation attitude cancels in it) scatters by sigma sqrt(n).
+    Without the reference's share the propagated sigma would be ~0.7 of it, without
+    the heads' shared-navigation covariance ~2.5 times it."""
+    res = strip_run
+    E = xyz_to_matrix(*res.angles_rad.T)
+    ref = E[res.camera_index == 0]
+    for k, h in enumerate(res.rig.heads[1:], start=1):
+        D = matrix_to_xyz(np.swapaxes(ref, -1, -2) @ E[res.camera_index == k])
+        empirical = D.std(axis=0, ddof=1) / np.sqrt(len(D))
+        np.testing.assert_allclose(h.sigma_rad, empirical, rtol=0.25)
+
+
 def test_common_shift_is_shared_and_the_horizontal_lever_arms_of_all_heads_determinable():
     sim = simulate_rig(replace(CFG, common_shift_enu_m=(0.12, -0.08, 0.15)))
     res = quiet_calibrate(rig_observations(sim), settings(sim, "common"))
