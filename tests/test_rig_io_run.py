@@ -38,7 +38,11 @@ def run(tmp_path_factory):
                                                HEADS[2].boresight_deg[1],
                                                HEADS[2].boresight_deg[2] + EZ_CHANGE_DEG))
     b = write_rig(root / "b", "column", sim=simulate(heads=(HEADS[0], HEADS[1], changed),
-                                                      seed=8), system={"lever_arm": True})
+                                                      seed=8), system={"lever_arm": True},
+                  reference_camera="1")
+    data = json.loads(b.read_text())  # B lists its heads in another order: 2, 3, 1
+    data["cameras"] = data["cameras"][::-1]
+    b.write_text(json.dumps(data))
     out = {}
     for name, project in (("a", a), ("b", b)):
         path = project.parent / "cal.json"
@@ -108,6 +112,7 @@ def test_compare_names_the_changed_head(run, capsys):
     assert out.strip().splitlines()[-1] == ("2 significant difference(s): camera 3 ez, "
                                             "camera 3 rig c")
     ca, cb = read_calibration(a), read_calibration(b)
+    assert [c["id"] for c in cb["cameras"]] == ["2", "3", "1"]
     # the relative rotation's change composed by hand: D_A^T D_B
     da = {h["camera"]: h["angles_deg"] for h in ca["rig"]["relative"]}
     db = {h["camera"]: h["angles_deg"] for h in cb["rig"]["relative"]}
@@ -170,6 +175,32 @@ def test_georef_uses_each_image_s_head(run, tmp_path, capsys):
     for other in ("1", "3"):
         assert np.abs(got - opk_of(other)).max() > 10.0
     assert len(rows) == 111
+
+    # its projection centre: PC = P_nav + R_b^e (l_cam - l_gnss - dl) with head 2's lever
+    # arm and correction (the heads' lever arms differ by decimetres)
+    B, L = np.radians(lat), np.radians(lon)
+    R_enu_e = np.array([[-np.sin(L), -np.sin(B) * np.cos(L), np.cos(B) * np.cos(L)],
+                        [np.cos(L), -np.sin(B) * np.sin(L), np.cos(B) * np.sin(L)],
+                        [0.0, np.cos(B), np.sin(B)]])
+    to_ecef = Transformer.from_crs(CRS("EPSG:4979"), CRS("EPSG:4978"), always_xy=True)
+    to_grid = Transformer.from_crs(CRS("EPSG:4979"), CRS("EPSG:32632"), always_xy=True)
+    p_nav = np.array(to_ecef.transform(lon, lat, nav[image][3]))
+
+    def centre_of(cam_id):
+        cam = next(c for c in calib["cameras"] if c["id"] == cam_id)
+        corr = cam["lever_arm_correction_m"]
+        dl = np.array([v if d else 0.0 for v, d in zip(corr["value"], corr["determinable"])])
+        lever = np.array(cam["lever_arm"]["camera_m"]) - np.array(
+            calib["lever_arm"]["gnss_antenna_m"]) - dl
+        x, y, z = p_nav + R_enu_e @ NED_TO_ENU @ R_b_n @ lever
+        lo, la, h_ = Transformer.from_crs(CRS("EPSG:4978"), CRS("EPSG:4979"),
+                                          always_xy=True).transform(x, y, z)
+        return np.array([*to_grid.transform(lo, la), h_])
+
+    xyz = np.array([float(v) for v in rows[image][1:4]])
+    assert np.allclose(xyz, centre_of("2"), atol=2e-3)
+    for other in ("1", "3"):
+        assert np.abs(xyz - centre_of(other)).max() > 0.05
 
 
 def test_report_has_a_section_per_head_and_the_rig_table(run, tmp_path):
