@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from . import formats
+from . import formats, schema_rig
 from .schema_nodes import (
     AnyOf,
     Boolean,
@@ -55,7 +55,6 @@ def _column_spec() -> AnyOf:
 
 
 IMAGE_ID = Text(what="an image id (text)")
-CAMERA_ID = Text(what="a camera id (text)")
 STRIP_ID = Text(what="a strip id (text)")
 
 
@@ -131,36 +130,6 @@ def _columns_fit_format(default: str, column_roles: Callable[[str], tuple[str, .
     return columns_fit_format
 
 
-def _at_checks(columns_fit_format: Callable[[dict, str, Context], None]
-               ) -> Callable[[dict, str, Context], None]:
-    """The AT section's checks across keys: ``path`` or ``files`` (one of them), then
-    the columns against the format; ``camera_pattern`` with its group ``camera``."""
-
-    def at_checks(value: dict, path: str, ctx: Context) -> None:
-        where = f"{path}." if path else ""
-        if "path" not in value and value.get("files") is None:
-            raise ctx.fail(f"{where}path: missing (AT exterior orientation file, relative to "
-                           "the project file; or files, one per camera)")
-        if "path" in value and value.get("files") is not None:
-            raise ctx.fail(f"{where}files: not used with {where}path; give the AT either as "
-                           "one file (path) or as one file per camera (files)")
-        pattern = value.get("camera_pattern")
-        if pattern is not None:
-            import re  # (only for a rig's pattern)
-
-            try:
-                compiled = re.compile(pattern)
-            except re.error as exc:
-                raise ctx.fail(f"{where}camera_pattern: not a regular expression: "
-                               f"{exc}") from None
-            if "camera" not in compiled.groupindex:
-                raise ctx.fail(f"{where}camera_pattern: {shown(pattern)} has no named group "
-                               "camera; write it as (?P<camera>...) around the camera id")
-        columns_fit_format(value, path, ctx)
-
-    return at_checks
-
-
 def build(c: Choices) -> Section:
     """The project schema for the given choices."""
     at_roles = _roles_of(c.at_formats, c.column_roles)
@@ -168,24 +137,11 @@ def build(c: Choices) -> Section:
     at_format = Key(Choice(c.at_formats), "the AT file's format (docs/formats.md)", "opk")
     navigation_format = Key(Choice(c.navigation_formats), "the navigation file's format "
                             "(docs/formats.md)", "text")
-    at_file = Section({
-        "camera": Key(CAMERA_ID, "the camera (`cameras[].id`) of every image of the file",
-                      required=True),
-        "path": Key(Text(what="a file path", is_path=True), "the AT file of that camera, "
-                    "relative to the project file", required=True),
-    }, "object {camera, path}")
     at = Section({
         "path": Key(Text(what="a file path", is_path=True),
                     "AT exterior orientation file, relative to the project file (required "
                     "unless `files` is given)"),
-        "files": Key(Nullable(ListOf(at_file, what="list of {camera, path}")),
-                     "a rig: one AT file per camera instead of `path`, all read with this "
-                     "section's keys (docs/camera-rigs.md)", None),
-        "camera_pattern": Key(Nullable(Text(what="a regular expression with a group "
-                                            "(?P<camera>...)")),
-                              "a rig: each image's camera from its id: a Python regular "
-                              "expression matching the whole id, its group `camera` the "
-                              "camera id (docs/camera-rigs.md)", None),
+        **schema_rig.at_keys(),  # a rig's files, camera_pattern (io/schema_rig.py)
         "format": at_format,
         "frame": Key(Choice(c.frames), "`grid`: the projected `crs` with meridian "
                      "convergence; `ltp`: the tangent plane at `ltp_origin`", "grid"),
@@ -203,8 +159,8 @@ def build(c: Choices) -> Section:
                              "`reference_lla` when no `reference_lla.json` is beside the "
                              "reconstruction or in the folder above; it is the `ltp` origin",
                              None),
-    }, "object (the AT file)", _at_checks(_columns_fit_format(at_format.default,
-                                                            c.column_roles)))
+    }, "object (the AT file)", schema_rig.at_checks(_columns_fit_format(at_format.default,
+                                                                      c.column_roles)))
     navigation = Section({
         "path": Key(Text(what="a file path", is_path=True),
                     "GPS/IMU file (per image, or a trajectory), relative to the project "
@@ -260,19 +216,6 @@ def build(c: Choices) -> Section:
         "navigation": Key(navigation, "the block's GPS/IMU file", required=True),
         "terrain_height_m": terrain,
     }, "object (one block)")
-    camera_entry = Section({
-        "id": Key(CAMERA_ID, "the camera's id (text without '/', unique)", required=True),
-        "mounting": Key(Matrix3(), "its nominal mounting `M` (a rotation, as `mounting`)",
-                        required=True),
-        "lever_arm_m": Key(vector3("m"), "IMU centre to its projection centre, body frame",
-                           [0.0, 0.0, 0.0]),
-        "focal_length_mm": Key(Nullable(Number(minimum=0.0, exclusive_minimum=True,
-                                               unit="mm")),
-                               "the camera constant `c` the AT used for it", None),
-        "enabled": Key(Boolean(), "false: its images are left out of what the heads share "
-                       "(shifts, the rig's reference); its own estimate is still shown",
-                       True),
-    }, "object {id, mounting, lever_arm_m, focal_length_mm, enabled}")
     strip_entry = Section({
         "id": Key(STRIP_ID, "the strip's id", required=True),
         "images": Key(ListOf(IMAGE_ID, what="list of image ids"), "its images",
@@ -296,14 +239,7 @@ def build(c: Choices) -> Section:
                              "terrain_height_m}"),
                       "several blocks of one installation sharing `crs`, `mounting`, "
                       "`lever_arm`, `camera`, `system`", None),
-        "cameras": Key(ListOf(camera_entry, what="list of cameras {id, mounting, "
-                              "lever_arm_m, focal_length_mm}"),
-                       "a rig: the heads on the one IMU, each with its nominal mounting, lever "
-                       "arm and camera constant (then no top-level `mounting`, "
-                       "`lever_arm.camera_m`, `camera`); absent: one camera "
-                       "(docs/camera-rigs.md)", None),
-        "reference_camera": Key(Nullable(CAMERA_ID), "a rig: the head the others' relative "
-                                "rotations are given to; null: the first of `cameras`", None),
+        **schema_rig.top_keys(vector3),  # a rig's cameras, reference_camera
         "mounting": Key(Matrix3(), "nominal mounting `M` (a rotation: columns are the "
                         "camera axes in body axes); absent: the one the navigation's angles "
                         "define (`dji-images` gimbal angles [[0,0,-1],[1,0,0],[0,-1,0]], "
