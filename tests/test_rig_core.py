@@ -13,11 +13,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from dgcalib_gui.core.calibration import CalibrationSettings, calibrate
-from dgcalib_gui.core.geometry import FrameSettings
+from dgcalib_gui.core.calibration import CalibrationSettings, calibrate, geometry_for
+from dgcalib_gui.core.geometry import FrameSettings, compute_geometry
 from dgcalib_gui.core.georef import CalibrationParameters, NavigationInput
 from dgcalib_gui.core.georef_rig import camera_parameters, georef_cameras
-from dgcalib_gui.core.rig import CameraSettings
+from dgcalib_gui.core.rig import CameraSettings, rig_geometry
 from dgcalib_gui.core.rotations import matrix_to_xyz, xyz_to_matrix
 from dgcalib_gui.core.system import SystemSettings
 from dgcalib_gui.simulation.block import SimConfig
@@ -284,6 +284,22 @@ def test_one_time_delay_shared_by_the_heads():
     td = two.system.time_delay
     assert moved == [pytest.approx(d.value_s)] and td.attitude_reinterpolated
     np.testing.assert_allclose(td.boresight_change_rad, 0.0, atol=1e-12)
+
+
+def test_a_geometry_of_one_lever_arm_is_not_taken_for_a_rig(sim, strip_run):
+    """The GUI reuses a geometry between runs: one computed with one lever arm for all
+    images (``settings.lever_camera_m``) is recomputed; the rig's own is reused."""
+    obs = rig_observations(sim)
+    st = settings(sim, "strip")
+    wrong = compute_geometry(obs, st.frame, st.cameras[0].lever_camera_m, st.lever_gnss_m)
+    res = calibrate(obs, st, geometry=wrong)
+    for a, b in zip(res.cameras, strip_run.cameras):
+        np.testing.assert_array_equal(a.angles_rad, b.angles_rad)
+        assert [p.value for p in a.lever_arm] == [p.value for p in b.lever_arm]
+    right = geometry_for(obs, st)
+    assert rig_geometry(obs, st, geometry=right) is right
+    np.testing.assert_array_equal(calibrate(obs, st, geometry=right).pc_residual_m,
+                                  strip_run.pc_residual_m)
 
 
 def test_reference_camera_chosen(sim):

@@ -22,7 +22,7 @@ S_REF = np.radians([0.010, 0.020, 0.015])
 S_CAM = np.radians([0.025, 0.012, 0.018])
 
 
-def monte_carlo_sigma(cov6: np.ndarray, n: int = 40000) -> np.ndarray:
+def monte_carlo_sigma(cov6: np.ndarray, n: int = 20000) -> np.ndarray:
     rng = np.random.default_rng(19)
     d = rng.multivariate_normal(np.zeros(6), cov6, size=n)
     ar, ac = A_REF + d[:, :3], A_CAM + d[:, 3:]

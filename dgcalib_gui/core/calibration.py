@@ -197,6 +197,16 @@ def _check(is_cancelled: IsCancelled | None) -> None:
         raise Cancelled()
 
 
+def geometry_for(obs: Observations, settings: CalibrationSettings) -> Geometry:
+    """:func:`compute_geometry` with the settings' lever arms: for a rig
+    (``settings.cameras``) each image with its head's (:func:`.rig.rig_geometry`)."""
+    if settings.cameras:
+        from .rig import rig_geometry
+
+        return rig_geometry(obs, settings)
+    return compute_geometry(obs, settings.frame, settings.lever_camera_m, settings.lever_gnss_m)
+
+
 def calibrate(
     obs: Observations,
     settings: CalibrationSettings,

@@ -216,12 +216,19 @@ class Geometry:
     pc_residual_m: np.ndarray  # (N, 3) dE, dN, dU of PC_nav - PC_AT
     convergence_rad: np.ndarray | None  # (N,) grid frame only
     at_height_m: np.ndarray    # (N,) ellipsoidal height of the AT projection centre
+    #: ``l_cam - l_gnss`` it was computed with, ``(3,)`` or ``(N, 3)`` per image (a rig
+    #: checks that a geometry given to it has its heads' lever arms)
+    lever_m: np.ndarray | None = None
 
     def take(self, index: np.ndarray) -> Geometry:
         """A subset of the images (boolean mask or integer index)."""
+        lever = self.lever_m
+        if lever is not None and lever.ndim == 2:
+            lever = lever[index]
         return Geometry(*[None if v is None else v[index] for v in (
             self.R_c_m, self.R_b_m, self.R_b_enu, self.R_b_e, self.R_enu_e, self.pc_at_ecef_m,
-            self.pc_nav_ecef_m, self.pc_residual_m, self.convergence_rad, self.at_height_m)])
+            self.pc_nav_ecef_m, self.pc_residual_m, self.convergence_rad, self.at_height_m)],
+            lever_m=lever)
 
 
 @dataclass(frozen=True)
@@ -277,13 +284,13 @@ def compute_geometry(
     ``lever_camera_m`` is ``(3,)``, or ``(N, 3)`` per image (a rig, :mod:`.rig`).
     """
     chain = FrameChain.of(frame)
+    lever = np.subtract(lever_camera_m, lever_gnss_m, dtype=float)
 
     def navigation_side():
         R_b_enu = NED_TO_ENU @ rph_to_matrix(obs.nav_rph_rad)
         # Eq. (2) with the body attitude at the navigation point, then every frame
         # (local ENU, meridian convergence) at the camera projection centre.
-        pc_nav = chain.camera_centre(
-            obs.nav_llh, R_b_enu, np.subtract(lever_camera_m, lever_gnss_m, dtype=float))
+        pc_nav = chain.camera_centre(obs.nav_llh, R_b_enu, lever)
         llh_c = ecef_to_geodetic(pc_nav, chain.ell)
         lat, lon = llh_c[:, 0], llh_c[:, 1]
         R_enu_e = enu_to_ecef_matrix(lat, lon)
@@ -309,4 +316,5 @@ def compute_geometry(
         convergence_rad=convergence,
         at_height_m=(obs.at_xyz_m[:, 2] if frame.frame == "grid"
                      else ecef_to_geodetic(pc_at, chain.ell)[:, 2]),
+        lever_m=lever,
     )

@@ -36,7 +36,7 @@ from .system import DriftEstimate, Parameter, StripConsistency, SystemSettings, 
 from .time_delay import describe_velocity, exposure_velocity, pass_progress, reoriented
 
 __all__ = ["CameraResult", "CameraSettings", "RelativeRotation", "RigCheck", "calibrate_rig",
-           "camera_indices", "validate_cameras"]
+           "camera_indices", "rig_geometry", "validate_cameras"]
 
 #: Diagnostics of a head's own run that concern the head (prefixed with it); the
 #: others concern the flight and are kept once.
@@ -140,6 +140,22 @@ def _head_diagnostic(d: Diagnostic, index: int, cam_id: str) -> Diagnostic:
     return replace(d, message=f"camera {cam_id}: {d.message}", check=check)
 
 
+def rig_geometry(obs: Observations, settings, camera_index: np.ndarray | None = None,
+                 geometry=None):
+    """The frames of a rig's images, each with its head's lever arm; ``geometry`` itself
+    when it was computed with those (``Geometry.lever_m``), else computed anew (a
+    geometry of one lever arm for all images is not a rig's)."""
+    cams = settings.cameras
+    if camera_index is None:
+        camera_index = camera_indices(obs, [c.id for c in cams])
+    levers = np.array([np.asarray(c.lever_camera_m, float) for c in cams])[camera_index]
+    lever = levers - np.asarray(settings.lever_gnss_m, float)
+    if geometry is not None and geometry.lever_m is not None and \
+            np.shape(geometry.lever_m) == lever.shape and np.array_equal(geometry.lever_m, lever):
+        return geometry
+    return compute_geometry(obs, settings.frame, levers, settings.lever_gnss_m)
+
+
 def _sub_settings(settings, cam: CameraSettings, image_ids: np.ndarray):
     """The one-camera settings of a head: its mounting and lever arm, no system
     estimate of its own (the shared one is done on all heads), the project's
@@ -218,9 +234,7 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
             progress(fraction, text)
 
     step(0.0, "frames")
-    if geometry is None:
-        levers = np.array([np.asarray(c.lever_camera_m, float) for c in cams])[camera_index]
-        geometry = compute_geometry(obs, settings.frame, levers, settings.lever_gnss_m)
+    geometry = rig_geometry(obs, settings, camera_index, geometry)
     step(0.3, "strips")
     labels, strip_ids = assign_strips(obs, settings.strips, warnings)
     for name, listed in (("exclude", settings.exclude), ("include", settings.include)):
