@@ -342,3 +342,34 @@ def test_two_blocks_one_by_pattern_one_by_column(tmp_path, capsys):
     text = capsys.readouterr().out
     rms = float(re.search(r"rotation angle of R_AT\^T R_georef: RMS ([0-9.]+)", text).group(1))
     assert rms < 0.02 and "222 images" in text
+
+
+def test_georef_of_another_flight_finds_the_heads_by_the_pattern(tmp_path, capsys):
+    """--navigation of another flight: no AT lists its images, the pattern gives each
+    image's head (as for the project's own, row for row); without a pattern it is
+    refused, naming an image."""
+    project = write_rig(tmp_path / "p", "pattern")
+    cal = tmp_path / "cal.json"
+    assert main(["calibrate", str(project), "-o", str(cal)]) == 0
+    other = tmp_path / "other_nav.txt"
+    other.write_bytes((project.parent / "nav.txt").read_bytes())
+    own, new = tmp_path / "own.txt", tmp_path / "new.txt"
+    assert main(["georef", str(project), "--calibration", str(cal), "-o", str(own)]) == 0
+    assert main(["georef", str(project), "--calibration", str(cal), "--navigation",
+                 str(other), "-o", str(new)]) == 0
+
+    def rows(path):
+        return [line for line in path.read_text().splitlines() if not line.startswith("#")]
+    assert rows(new) == rows(own) and len(rows(new)) == 111
+    data = json.loads(project.read_text())  # the same rig by its AT's column: no pattern
+    data["at"].pop("camera_pattern")
+    data["at"]["columns"] = {"camera": 7}
+    project.write_text(json.dumps(data))
+    other.write_text(other.read_text().replace("\n1_01001 ", "\n1_09001 "))
+    capsys.readouterr()
+    assert main(["georef", str(project), "--calibration", str(cal), "--navigation",
+                 str(other), "-o", str(new)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"error: {project}: image '1_09001': its camera is not in the project's AT "
+        "(at.columns.camera or at.files) (1 of 111 images); give at.camera_pattern to "
+        "georeference images the AT does not list")
