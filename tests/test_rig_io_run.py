@@ -373,3 +373,14 @@ def test_georef_of_another_flight_finds_the_heads_by_the_pattern(tmp_path, capsy
         f"error: {project}: image '1_09001': its camera is not in the project's AT "
         "(at.columns.camera or at.files) (1 of 111 images); give at.camera_pattern to "
         "georeference images the AT does not list")
+
+
+def test_layers_name_each_image_s_head(run, tmp_path):
+    import sqlite3
+
+    project, cal = run["a"]
+    out = tmp_path / "rig.gpkg"
+    assert main(["layers", str(project), "--calibration", str(cal), "-o", str(out)]) == 0
+    with sqlite3.connect(out) as db:
+        rows = db.execute("SELECT id, camera FROM images").fetchall()
+    assert len(rows) == 111 and all(i.split("_")[0] == c for i, c in rows)

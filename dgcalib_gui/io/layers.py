@@ -66,7 +66,7 @@ RESIDUAL_SCALE = 1000.0
 #: Time between the navigation track's vertices (s) and the gap that splits it.
 NAVIGATION_STEP_S = 1.0
 NAVIGATION_GAP_S = 5.0
-#: The camera of every image until projects have camera rigs.
+#: The camera of every image of a one-camera calibration (a rig's: images[].camera).
 CAMERA = "1"
 LAYER_NAMES = ("images", "strips", "residuals", "navigation")
 
@@ -169,7 +169,8 @@ def _image_columns(images) -> dict[str, np.ndarray]:
         return {"id": images.image_id.astype(str), "strip": images.strip.astype(str),
                 "time": np.where(np.isfinite(images.time_s), images.time_s, np.nan),
                 "used": images.used.copy(), "outlier": images.outlier.copy(),
-                "angles_deg": angles, "pc_residual_m": pc}
+                "angles_deg": angles, "pc_residual_m": pc,
+                "camera": None if images.camera is None else images.camera.astype(str)}
 
     def vectors(key):
         return np.array([[np.nan if v is None else v for v in r[key]] for r in images],
@@ -181,7 +182,9 @@ def _image_columns(images) -> dict[str, np.ndarray]:
                              dtype=float),
             "used": np.array([bool(r["used"]) for r in images], dtype=bool),
             "outlier": np.array([bool(r["outlier"]) for r in images], dtype=bool),
-            "angles_deg": vectors("angles_deg"), "pc_residual_m": vectors("pc_residual_m")}
+            "angles_deg": vectors("angles_deg"), "pc_residual_m": vectors("pc_residual_m"),
+            "camera": np.array([str(r["camera"]) for r in images], dtype=str)
+            if images and "camera" in images[0] else None}  # (a rig's)
 
 
 def _same_crs(a: str, b: str) -> bool:
@@ -263,7 +266,8 @@ def build_layers(project: Project, calibration: dict, scale: float = RESIDUAL_SC
          ("time_s", "real"), ("used", "bool"), ("outlier", "bool"), ("forced", "bool"),
          ("ex_deg", "real"), ("ey_deg", "real"), ("ez_deg", "real"), ("dE_m", "real"),
          ("dN_m", "real"), ("dU_m", "real"), ("along_m", "real"), ("across_m", "real")],
-        {**common, "camera": np.full(n, CAMERA, dtype=object), "time_s": time_s,
+        {**common, "camera": np.full(n, CAMERA, dtype=object) if cols["camera"] is None
+         else cols["camera"].astype(object), "time_s": time_s,
          "ex_deg": angles[:, 0], "ey_deg": angles[:, 1], "ez_deg": angles[:, 2],
          "along_m": along, "across_m": across},
         description="AT projection centres with the per-image misalignment and "
