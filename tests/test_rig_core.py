@@ -240,6 +240,22 @@ def test_disabled_head_is_shown_but_not_used(sim, strip_run):
     assert not res.rig.heads[2].enabled
 
 
+def test_a_strip_switched_off_for_one_head_only(sim, strip_run):
+    """The GUI's Camera > Strip checkbox: strip 2 of head R off, everything else on."""
+    res = quiet_calibrate(rig_observations(sim),
+                          settings(sim, disabled_camera_strips={"R": ["2"], "Q": ["1"]}))
+    r = res.cameras[3]
+    assert [s.enabled for s in r.strips] == [s.id != "2" for s in r.strips]
+    assert all(s.enabled for c in res.cameras if c.id != "R" for s in c.strips)
+    off = (res.camera == "R") & (res.strip == "2")
+    assert off.sum() == sim.flight.strip_count[1] and not res.used[off].any()
+    assert res.used[~off].all() and res.system.n_images == len(res.used) - off.sum()
+    assert r.n_used == sim.n_exposures - off.sum()
+    assert not np.array_equal(r.angles_rad, strip_run.cameras[3].angles_rad)
+    np.testing.assert_array_equal(res.cameras[1].angles_rad, strip_run.cameras[1].angles_rad)
+    assert "disabled_camera_strips: camera(s) not found: Q" in res.warnings
+
+
 def test_bad_cameras_are_refused(sim):
     obs = rig_observations(sim)
     bad = settings(sim)

@@ -96,6 +96,9 @@ class CalibrationSettings:
     reference_camera: str | None = None
     #: heads switched off: their own estimate is shown, nothing shared uses them
     disabled_cameras: list[str] = field(default_factory=list)
+    #: a rig's strips switched off for one head only (camera id -> strip ids): that
+    #: head's images of the strip are out of its estimate and of the shared ones
+    disabled_camera_strips: dict[str, list[str]] = field(default_factory=dict)
 
     def geometry_key(self) -> tuple:
         """What :func:`compute_geometry` depends on (to reuse it between runs)."""

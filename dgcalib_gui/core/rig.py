@@ -159,7 +159,8 @@ def rig_geometry(obs: Observations, settings, camera_index: np.ndarray | None = 
 def _sub_settings(settings, cam: CameraSettings, image_ids: np.ndarray):
     """The one-camera settings of a head: its mounting and lever arm, no system
     estimate of its own (the shared one is done on all heads), the project's
-    exclude/include lists cut to its images."""
+    exclude/include lists cut to its images, the strips switched off for all heads
+    and for this one (``settings.disabled_camera_strips``)."""
     system = settings.system
     if system is not None:
         system = SystemSettings(shift="none", lever_arm=False, dc=False,
@@ -169,9 +170,13 @@ def _sub_settings(settings, cam: CameraSettings, image_ids: np.ndarray):
     def mine(ids: list) -> list:
         arr = np.asarray([str(i) for i in ids], dtype=str)
         return arr[np.isin(arr, image_ids)].tolist() if arr.size else []
+    own = [str(x) for x in settings.disabled_camera_strips.get(cam.id, [])]
+    strips = settings.strips if not own else replace(
+        settings.strips, disabled=list(settings.strips.disabled) + own)
     return replace(settings, mounting=np.asarray(cam.mounting, float),
                    lever_camera_m=tuple(map(float, cam.lever_camera_m)), cameras=[],
-                   system=system, exclude=mine(settings.exclude), include=mine(settings.include))
+                   system=system, exclude=mine(settings.exclude), include=mine(settings.include),
+                   strips=strips)
 
 
 def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
@@ -227,6 +232,9 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
     if disabled - set(ids):
         warnings.append("disabled camera(s) not found: " + ", ".join(sorted(disabled - set(ids))))
     enabled = [cid not in disabled for cid in ids]
+    unknown = sorted(set(map(str, settings.disabled_camera_strips)) - set(ids))
+    if unknown:
+        warnings.append("disabled_camera_strips: camera(s) not found: " + ", ".join(unknown))
 
     def step(fraction: float, text: str) -> None:
         _check(is_cancelled)
