@@ -60,6 +60,11 @@ def test_rig_sample_finds_its_truth(gen):
     exposure = [i.split("_")[1] for i in res.image_id[res.camera == "N"]]
     planted = {f"{hid}_{exposure[k]}" for hid, k, _ in gen.AT_GROSS}
     assert planted <= flagged and len(flagged) <= 3 * len(planted)
+    # one exposure's IMU attitude is off by 0.016 deg in pitch (a 3.2-sigma draw of the
+    # simulated IMU noise): flagged in three heads at once, and named as an exposure
+    (note,) = res.rig.notes
+    assert note.startswith("1 exposure(s) are outliers in two or more heads: t = 301464.286 s")
+    assert "3 heads, N, F, B" in note and note in res.warnings
 
 
 def gen_truth_rel(head, ref) -> np.ndarray:

@@ -391,6 +391,10 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
         pairs.append((sub.time_s[u], deviation_of(sub.angles_rad[u], sub.block_angles_rad)))
     rig = rig_check(ids, ref, enabled, [c.mounting for c in cams],
                     [cr.angles_rad for cr in cameras], [cr.sigma_rad for cr in cameras], pairs)
+    note = shared_outliers(obs.time_s, obs.image_id, flags["outlier"], camera_index, ids)
+    if note:
+        rig.notes.append(note)
+        warnings.append(note)
     warnings += [str(d) for d in found]
     step(1.0, "done")
     result = CalibrationResult(
@@ -419,6 +423,38 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
         return result
     return calibrate_rig(moved, settings, given_progress, is_cancelled, None,
                          _first_pass=result)
+
+
+#: At most this many exposures are named by :func:`shared_outliers`.
+MAX_NAMED_EXPOSURES = 5
+
+
+def shared_outliers(time_s: np.ndarray, image_id: np.ndarray, outlier: np.ndarray,
+                    camera_index: np.ndarray, ids: list[str]) -> str | None:
+    """The exposures flagged in two or more heads, as one line (None if none).
+
+    The heads' images of one exposure share its navigation record (same time): an
+    error of the navigation attitude or position there shows in every head, an error
+    of one head's AT in that head only; so an exposure flagged in several heads points
+    at its navigation.
+    """
+    rows = np.flatnonzero(outlier & np.isfinite(time_s))
+    if rows.size < 2:
+        return None
+    t, first, count = np.unique(time_s[rows], return_index=True, return_counts=True)
+    many = np.flatnonzero(count >= 2)
+    if many.size == 0:
+        return None
+    named = []
+    for k in many[np.argsort(-count[many], kind="stable")][:MAX_NAMED_EXPOSURES]:
+        heads = sorted({ids[c] for c in camera_index[rows][time_s[rows] == t[k]]},
+                       key=ids.index)
+        named.append(f"t = {t[k]:.3f} s ({image_id[rows[first[k]]]}: {len(heads)} heads, "
+                     f"{', '.join(heads)})")
+    return (f"{many.size} exposure(s) are outliers in two or more heads: "
+            + "; ".join(named) + ": the heads share the navigation record of an exposure "
+            "(one IMU, one antenna), so check those navigation records (attitude, position) "
+            "before the heads' AT")
 
 
 def _rig_velocity(obs: Observations, geometry, group: np.ndarray, in_strip: np.ndarray,
