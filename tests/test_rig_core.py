@@ -287,6 +287,11 @@ def test_one_time_delay_shared_by_the_heads():
         p = cr.lever_arm[0]  # relative to the reference's given (true) one
         assert p.determinable and abs(p.value - DL[head.id][0]) < 3 * p.sigma
     assert not any(x.code == "time-delay" for x in res.diagnostics)
+    assert not any("scatter more than their images" in x for x in res.system.notes)
+    # per-strip GNSS shifts a common shift does not model: the strip means say so
+    per_strip = quiet_calibrate(rig_observations(simulate_rig(replace(CFG, time_delay_s=0.015))),
+                                st)
+    assert any("scatter more than their images" in x for x in per_strip.system.notes)
     st.system.time_delay = "off"  # not estimated: the diagnostic says so
     assert any(x.code == "time-delay" for x in quiet_calibrate(obs, st).diagnostics)
     # navigation from a trajectory: the second pass re-takes the attitude at t + dt

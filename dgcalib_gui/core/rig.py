@@ -27,13 +27,20 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from . import along_track
 from .boresight import grouped_mean_std
 from .diagnostics import Diagnostic, ImplausibleInput
 from .geometry import Observations, compute_geometry
 from .rig_check import RelativeRotation, RigCheck, check_mounting, deviation_of, rig_check
 from .rotations import is_rotation, wrap_rad, xyz_to_matrix
 from .system import DriftEstimate, Parameter, StripConsistency, SystemSettings, estimate_system
-from .time_delay import describe_velocity, exposure_velocity, pass_progress, reoriented
+from .time_delay import (
+    describe_velocity,
+    exposure_velocity,
+    pass_progress,
+    reoriented,
+    strip_level_note,
+)
 
 __all__ = ["CameraResult", "CameraSettings", "RelativeRotation", "RigCheck", "calibrate_rig",
            "camera_indices", "rig_geometry", "validate_cameras"]
@@ -327,6 +334,14 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
     n_use = np.bincount(group[used_in_strip & (strip_index >= 0)], minlength=max(n_strips, 1))
     strips = [replace(s, n_images=int(n_img[i]), n_used=int(n_use[i]), pc_mean_m=pc_mean[i],
                       pc_std_m=pc_std[i]) for i, s in enumerate(ref_sub.strips)]
+    if delay and system is not None and n_strips:  # as calibrate(): dt from the strip means
+        tracks = along_track.strip_tracks(geometry.pc_at_ecef_m, obs.time_s, group,
+                                          strip_index >= 0, n_strips, obs.nav_rph_rad[:, 2])
+        strip_block = np.zeros(n_strips, np.intp)
+        strip_block[group[strip_index >= 0]] = block_index[strip_index >= 0]
+        strip_on = np.array([st.state in ("on", "forced") for st in strips], bool)
+        strip_level_note(system, pc_mean[:n_strips], n_use[:n_strips], tracks, strip_block,
+                         strip_on, block_ids)
 
     found: list[Diagnostic] = []
     cameras: list[CameraResult] = []
