@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +27,12 @@ from .diagnostics_time import check_time_delay
 from .geometry import FrameSettings, Geometry, Observations, compute_geometry
 from .outliers import flag_outliers
 from .rotations import matrix_to_xyz, wrap_rad
+from .strip_assign import (  # noqa: F401 (assign_strips, STRIP_MODES: importable from here)
+    STRIP_MODES,
+    _unwrapped_by_strip,
+    assign_strips,
+    block_indices,
+)
 from .system import (
     SystemResult,
     SystemSettings,
@@ -41,7 +48,8 @@ from .time_delay import (
     strip_level_note,
 )
 
-STRIP_MODES = ("auto", "column", "explicit")
+if TYPE_CHECKING:
+    from .rig import CameraResult, CameraSettings, RigCheck
 
 #: Scale floors of the outlier rule: angles (rad) and positions (m); only
 #: noise-free data comes near them.
@@ -82,10 +90,22 @@ class CalibrationSettings:
     #: what the project claims per block (angle units, navigation CRS and format),
     #: for the diagnostics' hypotheses; None: the defaults (degrees, EPSG:4979, text)
     inputs: InputDescription | None = None
+    #: a rig (:mod:`.rig`): each head's mounting and lever arm; empty: one camera
+    cameras: list[CameraSettings] = field(default_factory=list)
+    #: the rig check's reference head (None: the first of ``cameras``)
+    reference_camera: str | None = None
+    #: heads switched off: their own estimate is shown, nothing shared uses them
+    disabled_cameras: list[str] = field(default_factory=list)
+    #: a rig's strips switched off for one head only (camera id -> strip ids): that
+    #: head's images of the strip are out of its estimate and of the shared ones
+    disabled_camera_strips: dict[str, list[str]] = field(default_factory=dict)
 
     def geometry_key(self) -> tuple:
         """What :func:`compute_geometry` depends on (to reuse it between runs)."""
-        return (self.frame, tuple(self.lever_gnss_m), tuple(self.lever_camera_m))
+        key = (self.frame, tuple(self.lever_gnss_m), tuple(self.lever_camera_m))
+        if self.cameras:
+            key += (tuple((c.id, tuple(map(float, c.lever_camera_m))) for c in self.cameras),)
+        return key
 
 
 @dataclass
@@ -163,6 +183,12 @@ class CalibrationResult:
     system: SystemResult | None = None
     #: plausibility findings (:mod:`.diagnostics`); each one's ``str()`` is in ``warnings``
     diagnostics: list[Diagnostic] = field(default_factory=list)
+    #: a rig (:mod:`.rig`): (N,) camera id and index into ``cameras`` of each image, the
+    #: per-head results and the rig check; None / [] for one camera
+    camera: np.ndarray | None = None
+    camera_index: np.ndarray | None = None
+    cameras: list[CameraResult] = field(default_factory=list)
+    rig: RigCheck | None = None
 
     @property
     def n_outliers(self) -> int:
@@ -174,81 +200,14 @@ def _check(is_cancelled: IsCancelled | None) -> None:
         raise Cancelled()
 
 
-def block_indices(block: np.ndarray | None, n: int) -> tuple[list[str], np.ndarray]:
-    """Block ids in the order they first appear (``["1"]`` without blocks) and the
-    index into them of each of the ``n`` images."""
-    if block is None or n == 0:
-        return ["1"], np.zeros(n, np.intp)
-    if np.all(block == block[0]):  # one block: no sort of the images' block ids
-        return [str(block[0])], np.zeros(n, np.intp)
-    block_ids = list(dict.fromkeys(block.tolist()))
-    uniq, inv = np.unique(block, return_inverse=True)
-    position = {b: i for i, b in enumerate(block_ids)}
-    return block_ids, np.array([position[str(u)] for u in uniq], dtype=np.intp)[inv]
+def geometry_for(obs: Observations, settings: CalibrationSettings) -> Geometry:
+    """:func:`compute_geometry` with the settings' lever arms: for a rig
+    (``settings.cameras``) each image with its head's (:func:`.rig.rig_geometry`)."""
+    if settings.cameras:
+        from .rig import rig_geometry
 
-
-def _unwrapped_by_strip(angles: np.ndarray, R_i: np.ndarray, candidate: np.ndarray,
-                        group: np.ndarray, n_groups: int) -> np.ndarray:
-    """Per-image angles for the outlier rule, unwrapped about their strip's mean.
-
-    A strip turned round (ex or ez near 180 deg) has angles on both sides of
-    +-180 deg; moved to within half a turn of the strip's chordal mean, the rule
-    sees them as one cluster. Nothing straddles +-180 deg when every angle is
-    within +-90 deg: then (any normal block) ``angles`` itself is returned and the
-    strip means are not computed.
-    """
-    if angles.size == 0 or max(angles.max(), -angles.min()) <= np.pi / 2:
-        return angles
-    sums, count = strips.rotation_sums(R_i, candidate, group, n_groups)
-    ref = matrix_to_xyz(boresight.chordal_of_sums(sums, count))
-    return diagnostics.unwrap_about(angles, ref[group])
-
-
-def assign_strips(obs: Observations, settings: StripSettings, warnings: list[str]):
-    """Strip label per image and the strip ids in order.
-
-    In a project of several blocks, automatic and column strips are found per
-    block and their ids prefixed with the block id (``"1:5000/3"``) so they are
-    unique in the project; explicit strips keep their ids.
-    """
-    blocks = [] if obs.block is None else block_indices(obs.block, len(obs))[0]
-    if len(blocks) > 1 and settings.mode in ("auto", "column"):
-        labels = np.empty(len(obs), dtype=object)
-        ids: list[str] = []
-        for b in blocks:
-            m = obs.block == b
-            lab, sub = _assign_strips_one(obs.take(m), settings, warnings)
-            labels[m] = np.char.add(f"{b}/", lab.astype(str))
-            ids += [f"{b}/{i}" for i in sub]
-        return labels.astype(str), ids
-    return _assign_strips_one(obs, settings, warnings)
-
-
-def _assign_strips_one(obs: Observations, settings: StripSettings, warnings: list[str]):
-    heading = strips.defined_heading(obs.nav_rph_rad)
-    if settings.mode == "auto":
-        if not np.all(np.isfinite(obs.time_s)):
-            raise ValueError("strips mode 'auto' needs exposure times in the navigation file")
-        return strips.detect_strips(obs.time_s, heading, settings.max_gap_s,
-                                    settings.max_turn_deg, nav_llh=obs.nav_llh,
-                                    warnings=warnings)
-    if settings.mode == "column":
-        if obs.strip_column is None:
-            raise ValueError("strips mode 'column' needs a strip column in the navigation file")
-        return strips.strips_from_column(obs.strip_column, obs.time_s)
-    if settings.mode == "explicit":
-        labels, ids, unknown, duplicated = strips.strips_from_list(obs.image_id,
-                                                                   settings.strip_list)
-        if duplicated:
-            raise ValueError("images in more than one strip: " + ", ".join(duplicated[:10]))
-        if unknown:
-            warnings.append(f"{len(unknown)} image(s) of the strip list are not in the data: "
-                            + ", ".join(unknown[:10]))
-        n_none = int(np.sum(labels == strips.UNASSIGNED))
-        if n_none:
-            warnings.append(f"{n_none} image(s) are in no strip of the list and are not used")
-        return labels, ids
-    raise ValueError(f"unknown strips mode {settings.mode!r}; use one of {', '.join(STRIP_MODES)}")
+        return rig_geometry(obs, settings)
+    return compute_geometry(obs, settings.frame, settings.lever_camera_m, settings.lever_gnss_m)
 
 
 def calibrate(
@@ -258,6 +217,7 @@ def calibrate(
     is_cancelled: IsCancelled | None = None,
     geometry: Geometry | None = None,
     _first_pass: CalibrationResult | None = None,
+    _strips: tuple[np.ndarray, list[str]] | None = None,
 ) -> CalibrationResult:
     """Run the boresight calibration.
 
@@ -283,12 +243,18 @@ def calibrate(
     block boresight in ``system.time_delay.boresight_change_rad``. The positions
     stay at the logged times (the model's ``- v dt`` takes them).
 
+    With ``settings.cameras`` (a rig) the work is :func:`.rig.calibrate_rig`'s.
+
     Raises
     ------
     ValueError
         Settings that cannot be applied (message for the user).
     Cancelled
     """
+    if settings.cameras:
+        from .rig import calibrate_rig
+
+        return calibrate_rig(obs, settings, progress, is_cancelled, geometry)
     given_progress = progress
     two_pass = _first_pass is None and obs.reorient is not None and \
         settings.system is not None and settings.system.time_delay != "off"
@@ -312,7 +278,8 @@ def calibrate(
     angles = matrix_to_xyz(R_i)
 
     step(0.5, "strips")
-    labels, strip_ids = assign_strips(obs, settings.strips, warnings)
+    labels, strip_ids = (assign_strips(obs, settings.strips, warnings) if _strips is None
+                         else _strips)  # (a rig's heads: the flight's strips)
     index_of = {sid: i for i, sid in enumerate(strip_ids)}
     n_strips = len(strip_ids)
     uniq, inv = np.unique(labels, return_inverse=True)

@@ -42,15 +42,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .rotations import wrap_rad
-from .stats import chi2_critical, chi2_sf, t_critical
+from .stats import chi2_critical, chi2_sf
+from .system_drift import ALPHA, DriftEstimate, boresight_drift
+from .system_rig import RigColumns, _prefer_reference, _rig_lever_parameters
 from .time_delay import TIME_DELAY_MODES, TimeDelay, TimeDelayResult, dt_reason, nav_weights
 
-__all__ = ["TIME_DELAY_MODES", "TimeDelay", "TimeDelayResult", "estimate_system", "nav_weights"]
+__all__ = ["ALPHA", "TIME_DELAY_MODES", "DriftEstimate", "TimeDelay", "TimeDelayResult",
+           "boresight_drift", "estimate_system", "nav_weights"]
 
 SHIFT_MODELS = ("none", "common", "block", "strip", "strip-drift")
 VIF_MAX = 100.0
 R_MAX = math.sqrt(1.0 - 1.0 / VIF_MAX)
-ALPHA = 0.01
 LEVER_NAMES = ("dl_x", "dl_y", "dl_z")
 
 
@@ -86,15 +88,6 @@ class ShiftEstimate:
 
 
 @dataclass
-class DriftEstimate:
-    block: str
-    value_deg_per_h: np.ndarray     # (3,)
-    sigma_deg_per_h: np.ndarray     # (3,)
-    significant: np.ndarray         # (3,) bool
-    duration_h: float
-
-
-@dataclass
 class StripConsistency:
     chi2: float
     dof: int
@@ -120,6 +113,9 @@ class SystemResult:
     #: how dE, dN, dU were weighted: ``"navigation sigmas"`` (``Observations.nav_sigma_enu_m``,
     #: NaN filled as :func:`nav_weights` says) or ``"robust component scale"``
     weighting: str = "robust component scale"
+    #: a rig (``camera_index`` given): each head's ``dl`` (three components), in the
+    #: order of ``camera_ids``; ``lever_arm`` is then the reference head's
+    camera_lever_arm: list[list[Parameter]] = field(default_factory=list)
 
 
 def _groups(model: str, strip_index: np.ndarray, block_index: np.ndarray,
@@ -135,6 +131,8 @@ def _groups(model: str, strip_index: np.ndarray, block_index: np.ndarray,
 
 def _reason(name: str, model: str, n_heights: int, corr: float,
             shift_corr: float = float("nan")) -> str:
+    if name.startswith("dl_"):  # a rig's "dl_x:<camera>"
+        name = name.split(":", 1)[0]
     how = "singular normal equations" if not np.isfinite(corr) else \
         f"multiple correlation {corr:.4f} with the other parameters"
     if name == "dl_z":
@@ -178,6 +176,9 @@ def estimate_system(
     velocity_enu_m_s: np.ndarray | None = None,
     nav_sigma_enu_m: np.ndarray | None = None,
     no_velocity_reason: str = "",
+    camera_index: np.ndarray | None = None,
+    camera_ids: list[str] | None = None,
+    reference_camera: int = 0,
 ) -> SystemResult:
     """Lever arm, shifts (and drifts), camera constant and time delay by least squares.
 
@@ -205,6 +206,16 @@ def estimate_system(
         per-image weights (:func:`nav_weights`) instead of ``component_sigma_m``.
     no_velocity_reason : str
         Why there is no velocity (``velocity_enu_m_s`` None with the time delay on).
+    camera_index : (N,) ndarray of int, optional
+        A rig: the head of each image (into ``camera_ids``). Then the lever arm is one
+        ``dl`` per head (its columns ``R_b^l`` on its images only), estimated with the
+        shifts shared by all heads; ``camera_lever_arm`` has them and ``lever_arm`` is
+        head ``reference_camera``'s. A component that the shifts absorb for all heads
+        together is dropped for the reference head first (when its correlation is as
+        bad as the worst's within a factor of two): the other heads' are then
+        determined relative to it (a note says so). ``dc`` is not estimated for a rig.
+    camera_ids : list of str, optional
+    reference_camera : int
 
     Notes
     -----
@@ -248,16 +259,24 @@ def estimate_system(
     # ---- global parameters: columns G_i (n, 3, p) ----------------------------
     names: list[str] = []
     cols: list[np.ndarray] = []
-    if settings.lever_arm:
+    rig = camera_index is not None
+    no_image: set[str] = set()
+    lever_block = None
+    if settings.lever_arm and not rig:
         for j in range(3):
             names.append(LEVER_NAMES[j])
             cols.append(R_b_enu[sel][:, :, j])
+    elif settings.lever_arm:
+        no_image, lever_block = RigColumns.build(R_b_enu[sel], camera_index[sel], camera_ids,
+                                                 names)
     heights_known = height_above_ground_m is not None and np.all(
         np.isfinite(height_above_ground_m[sel]))
     n_heights = 0
     dc_reason = ""
     if settings.dc:
-        if settings.focal_length_mm is None:
+        if rig:
+            dc_reason = "not estimated for a rig of cameras (one camera constant per head)"
+        elif settings.focal_length_mm is None:
             dc_reason = "camera.focal_length_mm is not given"
         elif not heights_known:
             dc_reason = "terrain_height_m is not given for every block"
@@ -288,7 +307,11 @@ def estimate_system(
                 names.append(f"dt:{bid}")
                 cols.append(-v * (bsel == b)[:, None])
     p = len(names)
-    G = np.stack(cols, axis=-1) if p else np.zeros((n, 3, 0))
+    # a rig's lever arms alone: block-sparse columns, summed head by head (system_rig)
+    sparse = lever_block is not None and not cols
+    G = np.stack(cols, axis=-1) if cols else np.zeros((n, 3, 0))
+    if lever_block is not None and not sparse:  # the heads' block first, as in ``names``
+        G = np.concatenate([lever_block.dense(), G], axis=-1)
 
     # ---- nuisance parameters per group: X_i (n, 3, q) ------------------------
     group, group_ids = _groups(model, strip_index[sel], block_index[sel], strip_ids, block_ids)
@@ -306,9 +329,12 @@ def estimate_system(
             tau = np.zeros(n)
     q = 0 if group is None else (6 if drift else 3)
 
-    WG = G * W[:, :, None]
-    Ngg = np.einsum("nkp,nkq->pq", WG, G)
-    bg = np.einsum("nkp,nk->p", WG, r)
+    if sparse:
+        Ngg, bg = lever_block.normal(W, r)
+    else:
+        WG = G * W[:, :, None]
+        Ngg = np.einsum("nkp,nkq->pq", WG, G)
+        bg = np.einsum("nkp,nk->p", WG, r)
     diag_full = np.diag(Ngg).copy()
     if q:
         # X_i = [I, tau_i I]; with a diagonal W_i the group sums are weighted moments.
@@ -321,10 +347,11 @@ def estimate_system(
                 Nnn[:, k, 3 + k] = Nnn[:, 3 + k, k] = np.bincount(group, W[:, k] * tau,
                                                                   n_groups)
                 Nnn[:, 3 + k, 3 + k] = np.bincount(group, W[:, k] * tau * tau, n_groups)
-        Nng = np.zeros((n_groups, q, p))
+        Nng = np.zeros((n_groups, q, p)) if not sparse else \
+            lever_block.coupling(W, group, n_groups, tau if drift else None, q)
         bn = np.zeros((n_groups, q))
         for k in range(3):
-            for j in range(p):
+            for j in range(0 if sparse else p):
                 Nng[:, k, j] = np.bincount(group, WG[:, k, j], n_groups)
                 if drift:
                     Nng[:, 3 + k, j] = np.bincount(group, WG[:, k, j] * tau, n_groups)
@@ -369,15 +396,21 @@ def estimate_system(
             part = np.sum(null**2, axis=1)
             worst = int(np.argmax(part))
             corr = float("inf")
+            if rig:
+                worst = _prefer_reference(names, keep, part, worst, camera_ids, reference_camera,
+                                          1e-6)
         else:
             vif = np.diag(np.linalg.inv(C))
             worst = int(np.argmax(vif))
             if vif[worst] <= VIF_MAX:
                 break
+            if rig:
+                worst = _prefer_reference(names, keep, vif, worst, camera_ids, reference_camera,
+                                          VIF_MAX)
             corr = math.sqrt(max(0.0, 1.0 - 1.0 / vif[worst]))
         j = keep.pop(worst)
         sc = float(shift_corr[j])
-        if names[j] == "dl_x":  # its partner is dt when dt is still in
+        if names[j].split(":")[0] == "dl_x":  # its partner is dt when dt is still in
             sc = float("inf") if any(names[i].startswith("dt") for i in keep) else sc
         dropped[j] = _reason(names[j], model, n_heights, corr, sc)
 
@@ -391,7 +424,7 @@ def estimate_system(
     if q:
         Nng_k = Nng[:, :, keep]
         xn = np.einsum("gqr,gr->gq", Ninv, bn - np.einsum("gqp,p->gq", Nng_k, x[keep]))
-    fitted = np.einsum("nkp,p->nk", G, x)
+    fitted = lever_block.fit(x) if sparse else np.einsum("nkp,p->nk", G, x)
     if q:
         fitted = fitted + xn[group, :3]
         if drift:
@@ -412,7 +445,11 @@ def estimate_system(
             return Parameter(None, None, False, dropped[j])
         return Parameter(float(x[j]), float(sig[j]) if np.isfinite(sigma0) else None, True)
 
-    lever = [param(j) for j in range(3)] if settings.lever_arm else []
+    lever = [param(j) for j in range(3)] if settings.lever_arm and not rig else []
+    by_camera: list[list[Parameter]] = []
+    if settings.lever_arm and rig:
+        by_camera = _rig_lever_parameters(names, param, camera_ids, no_image, dropped, notes)
+        lever = by_camera[reference_camera]
     dc = None
     if settings.dc:
         dc = param(names.index("dc")) if "dc" in names else Parameter(None, None, False,
@@ -447,41 +484,7 @@ def estimate_system(
     after = np.full(residual_m.shape, np.nan)
     after[sel] = v_res
     return SystemResult(model, lever, dc, shifts, sigma0, n, after, notes=notes,
-                        time_delay=time_delay, weighting=weighting)
-
-
-def boresight_drift(per_image_rad: np.ndarray, block_angles_rad: np.ndarray,
-                    time_s: np.ndarray, used: np.ndarray, block_index: np.ndarray,
-                    block_ids: list[str], alpha: float = ALPHA) -> list[DriftEstimate]:
-    """Linear trend in time of each per-image angle, per block (degrees per hour).
-
-    The slope of ``e_i - e_block`` (wrapped) against ``t_i - mean(t)`` by least
-    squares; its sigma from the residual scatter with ``m - 2`` degrees of freedom
-    (``m`` images in the block); significant when ``|slope| > t_(m-2) sigma`` with
-    ``t_(m-2)`` Student's two-sided critical value at ``alpha``
-    (:func:`.stats.t_critical`): with normal residuals ``slope / sigma`` is ``t`` with
-    ``m - 2`` dof, so the false-alarm rate is ``alpha`` exactly (the normal ``z`` gave
-    1.6 % at 30 images and 3.3 % at 10 for a 1 % level).
-    """
-    out = []
-    for b, bid in enumerate(block_ids):
-        m = used & (block_index == b) & np.isfinite(time_s)
-        if m.sum() < 3:
-            continue
-        t = (time_s[m] - time_s[m].mean()) / 3600.0
-        sxx = float(np.sum(t * t))
-        if sxx <= 0:
-            continue
-        y = np.degrees(wrap_rad(per_image_rad[m] - block_angles_rad[b]))
-        slope = (t @ (y - y.mean(axis=0))) / sxx
-        res = y - y.mean(axis=0) - np.outer(t, slope)
-        dof = int(m.sum()) - 2
-        s = np.sqrt(np.sum(res**2, axis=0) / dof)
-        sigma = s / math.sqrt(sxx)
-        critical = t_critical(alpha, dof)
-        out.append(DriftEstimate(bid, slope, sigma, np.abs(slope) > critical * sigma,
-                                 float(t.max() - t.min())))
-    return out
+                        time_delay=time_delay, weighting=weighting, camera_lever_arm=by_camera)
 
 
 def strip_consistency(strip_angles_rad: np.ndarray, strip_sigma_rad: np.ndarray,

@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from . import formats
+from . import formats, schema_rig
 from .schema_nodes import (
     AnyOf,
     Boolean,
@@ -139,8 +139,9 @@ def build(c: Choices) -> Section:
                             "(docs/formats.md)", "text")
     at = Section({
         "path": Key(Text(what="a file path", is_path=True),
-                    "AT exterior orientation file, relative to the project file",
-                    required=True),
+                    "AT exterior orientation file, relative to the project file (required "
+                    "unless `files` is given)"),
+        **schema_rig.at_keys(),  # a rig's files, camera_pattern (io/schema_rig.py)
         "format": at_format,
         "frame": Key(Choice(c.frames), "`grid`: the projected `crs` with meridian "
                      "convergence; `ltp`: the tangent plane at `ltp_origin`", "grid"),
@@ -158,7 +159,8 @@ def build(c: Choices) -> Section:
                              "`reference_lla` when no `reference_lla.json` is beside the "
                              "reconstruction or in the folder above; it is the `ltp` origin",
                              None),
-    }, "object (the AT file)", _columns_fit_format(at_format.default, c.column_roles))
+    }, "object (the AT file)", schema_rig.at_checks(_columns_fit_format(at_format.default,
+                                                                      c.column_roles)))
     navigation = Section({
         "path": Key(Text(what="a file path", is_path=True),
                     "GPS/IMU file (per image, or a trajectory), relative to the project "
@@ -237,6 +239,7 @@ def build(c: Choices) -> Section:
                              "terrain_height_m}"),
                       "several blocks of one installation sharing `crs`, `mounting`, "
                       "`lever_arm`, `camera`, `system`", None),
+        **schema_rig.top_keys(vector3),  # a rig's cameras, reference_camera
         "mounting": Key(Matrix3(), "nominal mounting `M` (a rotation: columns are the "
                         "camera axes in body axes); absent: the one the navigation's angles "
                         "define (`dji-images` gimbal angles [[0,0,-1],[1,0,0],[0,-1,0]], "
@@ -324,10 +327,11 @@ def reference_rows(section: Section, prefix: str = "") -> list[tuple[str, str, s
             rows.append((path, "object", "required" if spec.required else "", spec.doc))
             rows += reference_rows(node, path + ".")
             continue
-        if isinstance(node, ListOf) and isinstance(node.item, Section):
+        listed = node.node if isinstance(node, Nullable) else node
+        if isinstance(listed, ListOf) and isinstance(listed.item, Section):
             rows.append((path, node.describe(), json.dumps(spec.default)
                          if spec.has_default else "", spec.doc))
-            rows += reference_rows(node.item, path + "[].")
+            rows += reference_rows(listed.item, path + "[].")
             continue
         default = ("required" if spec.required else
                    "" if not spec.has_default else json.dumps(spec.default))
