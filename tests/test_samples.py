@@ -69,3 +69,21 @@ def test_grid_and_ltp_samples_agree():
         out[name] = np.degrees(res.block_angles_rad)
     # same flight; the AT files differ only by their rounding (6 decimals, 0.1 mm)
     np.testing.assert_allclose(out["oeepe_c1_5000"], out["oeepe_c1_5000_ltp"], atol=2e-5)
+
+
+def test_every_file_a_sample_reads_is_tracked():
+    """A sample's input left out by sample_projects/.gitignore would be missing from a
+    clean clone (CI, a user's checkout) although every test here passes."""
+    import shutil
+    import subprocess
+
+    if shutil.which("git") is None or not (SAMPLES.parent / ".git").exists():
+        pytest.skip("not a git checkout")
+    projects = sorted(SAMPLES.glob("*/*.dgcal"))
+    assert len(projects) >= 10
+    paths = sorted({str(p.resolve().relative_to(SAMPLES.parent.resolve()))
+                    for project in projects
+                    for p, _ in Project.load(project).input_files()})
+    tracked = set(subprocess.run(["git", "ls-files", "--", *paths], cwd=SAMPLES.parent,
+                                 capture_output=True, text=True, check=True).stdout.split())
+    assert [p for p in paths if p not in tracked] == []
