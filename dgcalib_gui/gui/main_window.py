@@ -36,11 +36,13 @@ from . import export as export_mod
 from . import preferences
 from . import use_calibration as use_mod
 from .actions import build_actions
+from .camera_tree import CameraTreeModel
+from .cameras_view import RigView
 from .data_safety import DataSafety
 from .plots import PlanView, StripSeriesPlot
 from .preferences import app_settings
-from .project_tree import ProjectTreeModel, ProjectTreeView
-from .result_view import residual_view_combo, restyle, show_output
+from .project_tree import ProjectTreeView
+from .result_view import residual_view_combo
 from .results_panel import LogPanel, ResultsPanel
 from .window_dialogs import WindowDialogs
 from .worker import RunOutput, TaskRunner, run
@@ -119,7 +121,7 @@ class MainWindow(WindowDialogs, QMainWindow):
             plot.imageClicked.connect(self.select_image)
             plot.imageActivated.connect(self.toggle_image)
 
-        self.tree_model = ProjectTreeModel(self)
+        self.tree_model = CameraTreeModel(self)  # a camera level for a rig
         self.tree_model.edited.connect(self._on_project_edited)
         self.tree = ProjectTreeView()
         self.tree.setModel(self.tree_model)
@@ -130,6 +132,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.results_dock = self._dock("Results", self.results,
                                        Qt.DockWidgetArea.RightDockWidgetArea)
         self.log_dock = self._dock("Log", self.log, Qt.DockWidgetArea.BottomDockWidgetArea)
+        self.cameras = RigView(self)  # a rig's camera selector and Cameras tab
 
         self.path_label = QLabel("No project")
         self.progress = QProgressBar()
@@ -200,6 +203,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         self._selected = None
         self.tree_model.clear()
         self.results.clear()
+        self.cameras.set_project(project)
         for plot in self.plots.values():
             plot.clear_data()
         use_mod.clear_compare(self)
@@ -298,8 +302,9 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.safety.edited()  # the recovery copy
         if self.output is None:
             return
-        if kind in ("strip", "block"):
-            restyle(self.plots.values(), self.strip_enabled())  # at once, before the rerun
+        if kind in ("strip", "block", "camera"):
+            # at once, before the rerun
+            self.cameras.restyle(self.plots.values(), self.strip_enabled())
         if self._last_elapsed_s <= AUTO_RERUN_MAX_S:
             self.rerun_timer.start()
         else:
@@ -405,7 +410,7 @@ class MainWindow(WindowDialogs, QMainWindow):
                 self.log.log(w, "warning")
             self.tree_model.set_layout(self.project, obs.image_id, obs.time_s,
                                        obs.nav_rph_rad[:, 2], out.strip_ids, out.strip_index,
-                                       obs.block)
+                                       obs.block, camera=obs.camera)
             self.plan_view.set_axis_names(*self._axis_names())
             if self.tree_model.n_groups:
                 self.tree.expandToDepth(0)  # the blocks open, their strips closed
@@ -421,6 +426,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         result = out.result
         unmatched = (out.data.report.at_only, out.data.report.navigation_only)
         self.results.set_result(result, unmatched)
+        self.cameras.set_result(result)
         self.residual_after_box.setEnabled(result.system is not None)
         b = np.degrees(result.block_angles_rad)
         self.log.log(f"calibrated in {out.elapsed_s:.2f} s: ex {b[0]:.6f}°, ey {b[1]:.6f}°, "
@@ -431,10 +437,11 @@ class MainWindow(WindowDialogs, QMainWindow):
 
     def _apply_plots(self, which: str) -> None:
         if self.output.plots is not None:
-            show_output(self.angle_plot, self.residual_plot, self.plan_view, self.output.plots,
-                        self.strip_enabled(), self.angle_time_box.isChecked(),
-                        self.residual_after_box.isChecked(), only=which,
-                        residual_view=self.residual_view.currentData())
+            self.cameras.show_output(
+                self.angle_plot, self.residual_plot, self.plan_view, self.output.plots,
+                self.strip_enabled(), self.angle_time_box.isChecked(),
+                self.residual_after_box.isChecked(), only=which,
+                residual_view=self.residual_view.currentData())
 
     def _apply_done(self) -> None:
         if self._selected is not None:
@@ -453,10 +460,11 @@ class MainWindow(WindowDialogs, QMainWindow):
             return
         if self.output.plots is None:
             return
-        show_output(self.angle_plot, self.residual_plot, self.plan_view, self.output.plots,
-                    self.strip_enabled(), self.angle_time_box.isChecked(),
-                    self.residual_after_box.isChecked(),
-                    residual_view=self.residual_view.currentData())
+        self.cameras.show_output(self.angle_plot, self.residual_plot, self.plan_view,
+                                 self.output.plots, self.strip_enabled(),
+                                 self.angle_time_box.isChecked(),
+                                 self.residual_after_box.isChecked(),
+                                 residual_view=self.residual_view.currentData())
         if self._selected is not None:
             for plot in self.plots.values():
                 plot.select_image(self._selected)
