@@ -171,6 +171,17 @@ def strip_layout(data: ProjectData, settings: CalibrationSettings,
     return ids, index
 
 
+def image_levers_m(obs, settings: CalibrationSettings):
+    """The camera lever arm of each image: its own head's for a rig (as core/rig.py
+    computes it), else the project's one."""
+    if not settings.cameras:
+        return settings.lever_camera_m
+    from ..core.rig import camera_indices
+
+    index = camera_indices(obs, [c.id for c in settings.cameras])
+    return np.array([np.asarray(c.lever_camera_m, float) for c in settings.cameras])[index]
+
+
 def run(source: Project | ProjectData, settings: CalibrationSettings, state: TaskState,
         geometry: Geometry | None = None, geometry_key: tuple | None = None,
         do_calibrate: bool = True) -> RunOutput:
@@ -211,7 +222,7 @@ def run(source: Project | ProjectData, settings: CalibrationSettings, state: Tas
     key = settings.geometry_key()
     if geometry is None or geometry_key != key:
         state.set_progress(0.15, "frames")
-        geometry = compute_geometry(data.obs, settings.frame, settings.lever_camera_m,
+        geometry = compute_geometry(data.obs, settings.frame, image_levers_m(data.obs, settings),
                                     settings.lever_gnss_m)
 
     def progress(fraction: float, text: str) -> None:
