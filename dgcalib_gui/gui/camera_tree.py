@@ -106,10 +106,9 @@ class CameraTreeMixin:
             self._init_cameras()
             return
         self.camera_ids = ids
-        position = {c: k for k, c in enumerate(ids)}
-        uniq, inv = np.unique(cam, return_inverse=True)
-        self.camera_index = np.array([position.get(str(u), -1) for u in uniq],
-                                     np.intp)[inv.reshape(-1)]
+        self.camera_index = np.full(cam.size, -1, np.intp)
+        for k, cid in enumerate(ids):  # a few heads: a whole-array comparison each
+            self.camera_index[cam == cid] = k
         n_s = len(self.strip_ids)
         ok = (self.strip_index >= 0) & (self.camera_index >= 0)
         pair = np.where(ok, self.camera_index * n_s + self.strip_index, -1)

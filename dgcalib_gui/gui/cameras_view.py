@@ -160,6 +160,10 @@ class RigView:
         if rig:
             self.tab.set_result(result)
             tabs.setTabText(self.tab_index, f"Cameras ({len(result.cameras)})")
+            label = self.window.results.method_label  # the block box: the reference head's
+            if result.rig is not None:
+                label.setText(f"camera {result.rig.reference} (the reference head; every "
+                              f"head in Cameras), {label.text()}")
 
     def camera(self) -> int | None:
         """The head the plots show (index into ``result.cameras``), None for all."""
