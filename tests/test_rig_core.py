@@ -112,6 +112,20 @@ def test_each_head_boresight_lever_arm_and_relative_rotation_within_3_sigma(sim,
         assert np.all(np.abs(np.median(a, axis=0) - head.boresight_deg) < 0.005)
 
 
+def test_relative_sigma_matches_the_scatter_of_the_exposures_relative_rotations(strip_run):
+    """Independent of the propagation: each exposure's own relative rotation
+    ``R_i,N^T R_i,h`` (the navigation attitude cancels in it) scatters by sigma sqrt(n).
+    Without the reference's share the propagated sigma would be ~0.7 of it, without
+    the heads' shared-navigation covariance ~2.5 times it."""
+    res = strip_run
+    E = xyz_to_matrix(*res.angles_rad.T)
+    ref = E[res.camera_index == 0]
+    for k, h in enumerate(res.rig.heads[1:], start=1):
+        D = matrix_to_xyz(np.swapaxes(ref, -1, -2) @ E[res.camera_index == k])
+        empirical = D.std(axis=0, ddof=1) / np.sqrt(len(D))
+        np.testing.assert_allclose(h.sigma_rad, empirical, rtol=0.25)
+
+
 def test_common_shift_is_shared_and_the_horizontal_lever_arms_of_all_heads_determinable():
     sim = simulate_rig(replace(CFG, common_shift_enu_m=(0.12, -0.08, 0.15)))
     res = quiet_calibrate(rig_observations(sim), settings(sim, "common"))
@@ -235,12 +249,41 @@ def test_bad_cameras_are_refused(sim):
     with pytest.raises(ValueError, match="camera.*Q.*not in cameras"):
         calibrate(replace(obs, camera=np.where(obs.camera == "L", "Q", obs.camera)),
                   settings(sim))
-    with pytest.raises(ValueError, match="time_delay is not supported with cameras"):
-        st = settings(sim)
-        st.system.time_delay = "one"
-        calibrate(obs, st)
     with pytest.raises(ValueError, match="reference_camera 'Z'"):
         calibrate(obs, settings(sim, reference_camera="Z"))
+
+
+def test_one_time_delay_shared_by_the_heads():
+    """The events are 15 ms late for every head (one event line): one dt, from the
+    heads' velocities head by head; the reference's forward lever arm goes with it."""
+    sim = simulate_rig(replace(CFG, common_shift_enu_m=(0.12, -0.08, 0.15),
+                               time_delay_s=0.015))
+    st = settings(sim, "common")
+    st.system.time_delay = "one"
+    obs = rig_observations(sim)
+    res = quiet_calibrate(obs, st)
+    (d,) = res.system.time_delay.delays
+    assert d.determinable and abs(d.value_s - 0.015) < 3 * d.sigma_s and d.sigma_s < 0.0005
+    assert res.system.time_delay.velocity_source == "neighbouring images"
+    assert not res.cameras[0].lever_arm[0].determinable
+    assert "time delay" in res.cameras[0].lever_arm[0].reason
+    for head, cr in zip(sim.heads[1:], res.cameras[1:]):
+        p = cr.lever_arm[0]  # relative to the reference's given (true) one
+        assert p.determinable and abs(p.value - DL[head.id][0]) < 3 * p.sigma
+    assert not any(x.code == "time-delay" for x in res.diagnostics)
+    st.system.time_delay = "off"  # not estimated: the diagnostic says so
+    assert any(x.code == "time-delay" for x in quiet_calibrate(obs, st).diagnostics)
+    # navigation from a trajectory: the second pass re-takes the attitude at t + dt
+    st.system.time_delay = "one"
+    moved = []
+
+    def reorient(shift_s, rows):
+        moved.append(shift_s)
+        return obs.nav_rph_rad[rows]
+    two = quiet_calibrate(replace(obs, reorient=reorient), st)
+    td = two.system.time_delay
+    assert moved == [pytest.approx(d.value_s)] and td.attitude_reinterpolated
+    np.testing.assert_allclose(td.boresight_change_rad, 0.0, atol=1e-12)
 
 
 def test_reference_camera_chosen(sim):

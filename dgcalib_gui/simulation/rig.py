@@ -91,6 +91,13 @@ class RigConfig:
     #: one GNSS shift for the whole flight (local ENU, m) instead of the block's
     #: per-strip shifts (:func:`.system_effects.apply_system_effects`)
     common_shift_enu_m: Vec3 | None = None
+    #: AT attitude gross errors ``(head id, exposure index, rotation vector deg)``, applied
+    #: as ``R_c^m exp([v]x)`` (camera frame) to that head's image only
+    at_gross: tuple[tuple[str, int, Vec3], ...] = ()
+    #: the camera's event delay: the exposures happen ``time_delay_s`` after the logged
+    #: times, so the navigation positions (taken at the logged times) lag by ``v dt``
+    #: (``v`` from the projection centres of the strip; the attitude is left as is)
+    time_delay_s: float = 0.0
 
 
 @dataclass
@@ -141,6 +148,9 @@ def simulate_rig(cfg: RigConfig) -> RigSimulation:
         from .system_effects import apply_system_effects
 
         flight = apply_system_effects(flight, common_shift_enu_m=cfg.common_shift_enu_m)
+    if cfg.time_delay_s:
+        flight = replace(flight, nav_ecef_m=flight.nav_ecef_m
+                         - _strip_velocity_ecef(flight) * cfg.time_delay_s)
     rng = np.random.default_rng(cfg.seed)
     c = cfg.block
     grid = GridFrame(c.crs)
@@ -151,8 +161,15 @@ def simulate_rig(cfg: RigConfig) -> RigSimulation:
     R_b_e = enu_to_ecef_matrix(lat0, lon0) @ (NED_TO_ENU @ R_b_n)
     shape = (len(cfg.heads), n_e, 3)
     pc, opk, at, opk_t = (np.empty(shape) for _ in range(4))
+    ids = [head.id for head in cfg.heads]
+    for hid, _, _ in cfg.at_gross:
+        if hid not in ids:
+            raise ValueError(f"at_gross: no head {hid!r}")
     for h, head in enumerate(cfg.heads):
         n_at = rng.standard_normal((n_e, 3)) * np.radians(c.sigma_at_deg)
+        for hid, k, v in cfg.at_gross:
+            if hid == head.id:
+                n_at[k] += np.radians(np.asarray(v, float))
         n_pc = rng.standard_normal((n_e, 3)) * np.asarray(c.sigma_at_pos_m)
         pc[h] = flight.imu_ecef_m + R_b_e @ np.asarray(head.lever_cam_m, float)
         llh = ecef_to_geodetic(pc[h], grid.ell)
@@ -169,6 +186,17 @@ def simulate_rig(cfg: RigConfig) -> RigSimulation:
         opk[h] = matrix_to_opk(R_c_m @ exp_so3(n_at))
         at[h] = _ecef_to_at(pc[h] + np.einsum("nij,nj->ni", R_enu_e, n_pc), c.at_frame, grid, tp)
     return RigSimulation(cfg, flight, pc, opk, at, opk_t)
+
+
+def _strip_velocity_ecef(f: Simulation) -> np.ndarray:
+    """Velocity of the projection centres (ECEF, m/s): central differences within each
+    strip, one-sided at its ends."""
+    p, t = f.pc_ecef_m, f.time_s
+    v = np.empty_like(p)
+    for a, k in zip(f.strip_first.tolist(), f.strip_count.tolist()):
+        sl = slice(a, a + k)
+        v[sl] = np.gradient(p[sl], t[sl], axis=0) if k > 1 else 0.0
+    return v
 
 
 def rig_observations(sim: RigSimulation):
