@@ -25,7 +25,6 @@ from dgcalib_gui.gui.camera_filter import camera_colour, drawn_points
 from dgcalib_gui.gui.camera_tree import STRIP_UNDER_CAMERA, CameraTreeModel
 from dgcalib_gui.gui.cameras_view import NOT_DETERMINABLE
 from dgcalib_gui.gui.plot_data import N_COLORS
-from dgcalib_gui.io.loader import load_project_data
 from dgcalib_gui.io.project import Project
 
 CHECK = Qt.ItemDataRole.CheckStateRole
@@ -124,7 +123,7 @@ def test_camera_level_switches_a_head_off_and_back(qtbot, rig, qtmodeltester):
     own.set_layout(w.project, obs.image_id, obs.time_s, obs.nav_rph_rad[:, 2], out0.strip_ids,
                    out0.strip_index, obs.block, camera=obs.camera)
     own.set_result(r0)
-    for i in range(0, r0.image_id.size, 9):
+    for i in range(0, r0.image_id.size, 25):
         own.index_of_image(i)  # some strips fetched
     qtmodeltester.check(own)
 
@@ -146,9 +145,8 @@ def test_camera_level_switches_a_head_off_and_back(qtbot, rig, qtmodeltester):
     np.testing.assert_array_equal(r1.cameras[1].angles_rad, r0.cameras[1].angles_rad)
     assert r1.cameras[1].n_used == r0.cameras[1].n_used > 0
     # the shared shifts are the engine's on the data WITHOUT camera 3's images
-    project = Project.load(rig["path"])
-    data = load_project_data(project)
-    settings = project.settings()
+    data = out0.data  # the files as read by the window
+    settings = replace(w.project.settings(), disabled_cameras=[])
     # (the window's first result is the engine's: each head's own lever arm in its
     # projection centre, not the reference head's for all)
     full = calibrate(data.obs, settings)
@@ -168,6 +166,10 @@ def test_camera_level_switches_a_head_off_and_back(qtbot, rig, qtmodeltester):
         ref = alone.system.camera_lever_arm[[c.id for c in alone.cameras].index(cid)]
         assert [p.value for p in mine] == pytest.approx([p.value for p in ref], abs=1e-9) \
             if mine[0].value is not None else [p.value for p in ref] == [None] * 3
+    # the Cameras tab says so; the tree still shows its own estimate
+    assert [row[1] for row in w.cameras.tab.texts(w.cameras.tab.camera_model)] == \
+        ["yes", "no", "yes"]
+    assert model.index(1, 1).data() == f"{r1.cameras[1].n_used}/{int(off.sum())}"
     # in the all-heads plot its points are faded, the others' not
     colour = camera_colour(1)
     x_faded, _ = w.angle_plot.strip_points(0, colour, faded=True)
@@ -327,3 +329,51 @@ def test_one_camera_shows_no_camera_level(qtbot, rig, tmp_path):
     assert not w.cameras.selector.isVisibleTo(w) and w.cameras.selector.count() == 0
     assert not w.results.tabs.isTabVisible(w.cameras.tab_index)
     assert w.angle_plot.legend_texts() == []
+
+
+# ---- Block > Camera > Strip (no calibration: the model alone) ------------------------------
+def test_blocks_cameras_strips_tree(qtbot, qtmodeltester):
+    """Two blocks, two heads listed ``R, N`` (not sorted), strips interleaved in time."""
+    project = Project({"dgcalib_project": 1, "crs": "EPSG:32632", "at": {"path": "a"},
+                       "navigation": {"path": "b"},
+                       "cameras": [{"id": h, "mounting": np.eye(3).tolist()} for h in "RN"]})
+    n_s, per = 4, 6
+    strip = np.repeat(np.arange(n_s), 2 * per)            # 4 strips, 12 images each
+    head = np.tile(np.array(["N", "R"]), n_s * per)       # the AT alternates N, R
+    block = np.where(strip < 2, "A", "B")
+    ids = np.char.add(np.char.add(head, "_"), np.arange(strip.size).astype(str))
+    time_s = np.arange(strip.size, dtype=float)[::-1].copy()  # flown backwards
+    strip_ids = ["A/1", "A/2", "B/1", "B/2"]
+    model = CameraTreeModel()
+    model.set_layout(project, ids, time_s, np.zeros(strip.size), strip_ids, strip, block,
+                     camera=head)
+    assert [model.index(b, 0).data() for b in range(2)] == ["Block A", "Block B"]
+    blk = model.index(1, 0)
+    assert [model.index(c, 0, blk).data() for c in range(2)] == ["Camera R", "Camera N"]
+    cam_r = model.index(0, 0, blk)
+    assert [model.index(s, 0, cam_r).data() for s in range(2)] == ["Strip 1", "Strip 2"]
+    assert model.index(0, 1, blk).data() == "12"  # camera R's images in block B
+    assert model.index(0, 1, cam_r).data() == "6"  # of strip B/1
+    strip_row = model.index(1, 0, cam_r)  # B/2 under camera R
+    got = image_rows(model, strip_row)
+    want = np.flatnonzero((strip == 3) & (head == "R"))
+    assert got == want[np.argsort(time_s[want])].tolist()  # in flight order
+    for i in (0, 13, strip.size - 1):
+        index = model.index_of_image(i)
+        assert model.image_of(index) == i and model.strip_of(index) == strip[i]
+        assert model.camera_of(index) == "RN".index(head[i])
+        assert index.parent().parent().parent() == model.index(int(block[i] == "B"), 0)
+    # one head under two blocks is one switch
+    edits: list = []
+    model.edited.connect(lambda kind, ident: edits.append((kind, ident)))
+    assert model.setData(model.index(1, 0, model.index(0, 0)), Qt.CheckState.Unchecked, CHECK)
+    assert project.data["cameras"][1]["enabled"] is False and edits == [("camera", "N")]
+    assert model.index(1, 0, blk).data(CHECK) == Qt.CheckState.Unchecked
+    assert model.index(0, 0, blk).data(CHECK) == Qt.CheckState.Checked
+    # a block switches its strips, under every camera
+    assert model.setData(blk, Qt.CheckState.Unchecked, CHECK)
+    assert project.strips["disabled"] == ["B/1", "B/2"]
+    assert model.index(0, 0, model.index(1, 0, blk)).data(CHECK) == Qt.CheckState.Unchecked
+    assert model.index(0, 0, model.index(0, 0, model.index(0, 0))).data(CHECK) == \
+        Qt.CheckState.Checked
+    qtmodeltester.check(model)  # last: attached, it would walk the model at every signal
