@@ -310,6 +310,28 @@ def test_cameras_tab_and_rig_table(rig):
     assert max(abs(number(v)) for v in rig_rows[2][2:5]) > 0.01  # not the reference's zeros
 
 
+# ---- the settings dialog -------------------------------------------------------------
+def test_settings_dialog_of_a_rig(rig):
+    """The dialog writes no top-level mounting or camera lever arm for a rig (the project
+    refuses them: the dialog could not be accepted at all), and keeps the antenna's."""
+    from dgcalib_gui.gui.rig_settings import PER_CAMERA
+    from dgcalib_gui.gui.settings_dialog import SettingsDialog
+
+    w = rig["window"]
+    before = json.loads(json.dumps(w.project.data))
+    dialog = SettingsDialog(w.project, w)
+    assert not dialog.lever_cam[0].isEnabled() and not dialog.matrix[0][0].isEnabled()
+    assert not dialog.preset.isEnabled() and dialog.focal.toolTip() == PER_CAMERA
+    assert dialog.lever_gnss[0].isEnabled()
+    dialog.k.setValue(2.5)
+    assert dialog.validate() is None
+    new = dialog.new_data()
+    assert "mounting" not in new and "camera" not in new
+    assert new["lever_arm"] == before["lever_arm"]
+    assert new["cameras"] == before["cameras"] and new["outliers"]["k"] == 2.5
+    dialog.deleteLater()
+
+
 # ---- one camera -----------------------------------------------------------------------
 def test_one_camera_shows_no_camera_level(qtbot, rig, tmp_path):
     w = rig["window"]

@@ -40,6 +40,7 @@ from ..core.geometry import FRAMES
 from ..core.system import SHIFT_MODELS
 from ..errors import InputError
 from ..io.project import ANGLE_UNITS, DEFAULTS, Project
+from . import rig_settings
 
 #: Mounting presets ``M`` (``R_c^b = Rx(ex) Ry(ey) Rz(ez) M``), see docs/method.md.
 MOUNTING_PRESETS: dict[str, list[list[float]]] = {
@@ -235,6 +236,7 @@ class SettingsDialog(QDialog):
         self.strip_mode.currentIndexChanged.connect(self._update_enabled)
         self.frame.currentIndexChanged.connect(self._update_enabled)
         self.load(project)
+        rig_settings.disable_camera_widgets(self)  # a rig: each camera's own (cameras[])
 
     # ---- project <-> widgets --------------------------------------------------
     def load(self, project: Project) -> None:
@@ -378,7 +380,7 @@ class SettingsDialog(QDialog):
         c = self.focal.value() or None
         if c != self._camera(d)["focal_length_mm"]:
             d.setdefault("camera", {})["focal_length_mm"] = c
-        return d
+        return rig_settings.without_camera_keys(d)
 
     def time_delay_value(self) -> bool | str:
         """``system.time_delay``: false, true (one dt) or ``"block"`` (one per block)."""
