@@ -38,7 +38,11 @@ def run(tmp_path_factory):
                                                HEADS[2].boresight_deg[1],
                                                HEADS[2].boresight_deg[2] + EZ_CHANGE_DEG))
     b = write_rig(root / "b", "column", sim=simulate(heads=(HEADS[0], HEADS[1], changed),
-                                                      seed=8), system={"lever_arm": True})
+                                                      seed=8), system={"lever_arm": True},
+                  reference_camera="1")
+    data = json.loads(b.read_text())  # B lists its heads in another order: 2, 3, 1
+    data["cameras"] = data["cameras"][::-1]
+    b.write_text(json.dumps(data))
     out = {}
     for name, project in (("a", a), ("b", b)):
         path = project.parent / "cal.json"
@@ -108,6 +112,7 @@ def test_compare_names_the_changed_head(run, capsys):
     assert out.strip().splitlines()[-1] == ("2 significant difference(s): camera 3 ez, "
                                             "camera 3 rig c")
     ca, cb = read_calibration(a), read_calibration(b)
+    assert [c["id"] for c in cb["cameras"]] == ["2", "3", "1"]
     # the relative rotation's change composed by hand: D_A^T D_B
     da = {h["camera"]: h["angles_deg"] for h in ca["rig"]["relative"]}
     db = {h["camera"]: h["angles_deg"] for h in cb["rig"]["relative"]}
@@ -170,6 +175,32 @@ def test_georef_uses_each_image_s_head(run, tmp_path, capsys):
     for other in ("1", "3"):
         assert np.abs(got - opk_of(other)).max() > 10.0
     assert len(rows) == 111
+
+    # its projection centre: PC = P_nav + R_b^e (l_cam - l_gnss - dl) with head 2's lever
+    # arm and correction (the heads' lever arms differ by decimetres)
+    B, L = np.radians(lat), np.radians(lon)
+    R_enu_e = np.array([[-np.sin(L), -np.sin(B) * np.cos(L), np.cos(B) * np.cos(L)],
+                        [np.cos(L), -np.sin(B) * np.sin(L), np.cos(B) * np.sin(L)],
+                        [0.0, np.cos(B), np.sin(B)]])
+    to_ecef = Transformer.from_crs(CRS("EPSG:4979"), CRS("EPSG:4978"), always_xy=True)
+    to_grid = Transformer.from_crs(CRS("EPSG:4979"), CRS("EPSG:32632"), always_xy=True)
+    p_nav = np.array(to_ecef.transform(lon, lat, nav[image][3]))
+
+    def centre_of(cam_id):
+        cam = next(c for c in calib["cameras"] if c["id"] == cam_id)
+        corr = cam["lever_arm_correction_m"]
+        dl = np.array([v if d else 0.0 for v, d in zip(corr["value"], corr["determinable"])])
+        lever = np.array(cam["lever_arm"]["camera_m"]) - np.array(
+            calib["lever_arm"]["gnss_antenna_m"]) - dl
+        x, y, z = p_nav + R_enu_e @ NED_TO_ENU @ R_b_n @ lever
+        lo, la, h_ = Transformer.from_crs(CRS("EPSG:4978"), CRS("EPSG:4979"),
+                                          always_xy=True).transform(x, y, z)
+        return np.array([*to_grid.transform(lo, la), h_])
+
+    xyz = np.array([float(v) for v in rows[image][1:4]])
+    assert np.allclose(xyz, centre_of("2"), atol=2e-3)
+    for other in ("1", "3"):
+        assert np.abs(xyz - centre_of(other)).max() > 0.05
 
 
 def test_report_has_a_section_per_head_and_the_rig_table(run, tmp_path):
@@ -311,3 +342,45 @@ def test_two_blocks_one_by_pattern_one_by_column(tmp_path, capsys):
     text = capsys.readouterr().out
     rms = float(re.search(r"rotation angle of R_AT\^T R_georef: RMS ([0-9.]+)", text).group(1))
     assert rms < 0.02 and "222 images" in text
+
+
+def test_georef_of_another_flight_finds_the_heads_by_the_pattern(tmp_path, capsys):
+    """--navigation of another flight: no AT lists its images, the pattern gives each
+    image's head (as for the project's own, row for row); without a pattern it is
+    refused, naming an image."""
+    project = write_rig(tmp_path / "p", "pattern")
+    cal = tmp_path / "cal.json"
+    assert main(["calibrate", str(project), "-o", str(cal)]) == 0
+    other = tmp_path / "other_nav.txt"
+    other.write_bytes((project.parent / "nav.txt").read_bytes())
+    own, new = tmp_path / "own.txt", tmp_path / "new.txt"
+    assert main(["georef", str(project), "--calibration", str(cal), "-o", str(own)]) == 0
+    assert main(["georef", str(project), "--calibration", str(cal), "--navigation",
+                 str(other), "-o", str(new)]) == 0
+
+    def rows(path):
+        return [line for line in path.read_text().splitlines() if not line.startswith("#")]
+    assert rows(new) == rows(own) and len(rows(new)) == 111
+    data = json.loads(project.read_text())  # the same rig by its AT's column: no pattern
+    data["at"].pop("camera_pattern")
+    data["at"]["columns"] = {"camera": 7}
+    project.write_text(json.dumps(data))
+    other.write_text(other.read_text().replace("\n1_01001 ", "\n1_09001 "))
+    capsys.readouterr()
+    assert main(["georef", str(project), "--calibration", str(cal), "--navigation",
+                 str(other), "-o", str(new)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"error: {project}: image '1_09001': its camera is not in the project's AT "
+        "(at.columns.camera or at.files) (1 of 111 images); give at.camera_pattern to "
+        "georeference images the AT does not list")
+
+
+def test_layers_name_each_image_s_head(run, tmp_path):
+    import sqlite3
+
+    project, cal = run["a"]
+    out = tmp_path / "rig.gpkg"
+    assert main(["layers", str(project), "--calibration", str(cal), "-o", str(out)]) == 0
+    with sqlite3.connect(out) as db:
+        rows = db.execute("SELECT id, camera FROM images").fetchall()
+    assert len(rows) == 111 and all(i.split("_")[0] == c for i, c in rows)

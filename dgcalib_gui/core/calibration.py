@@ -96,6 +96,9 @@ class CalibrationSettings:
     reference_camera: str | None = None
     #: heads switched off: their own estimate is shown, nothing shared uses them
     disabled_cameras: list[str] = field(default_factory=list)
+    #: a rig's strips switched off for one head only (camera id -> strip ids): that
+    #: head's images of the strip are out of its estimate and of the shared ones
+    disabled_camera_strips: dict[str, list[str]] = field(default_factory=dict)
 
     def geometry_key(self) -> tuple:
         """What :func:`compute_geometry` depends on (to reuse it between runs)."""
@@ -195,6 +198,16 @@ class CalibrationResult:
 def _check(is_cancelled: IsCancelled | None) -> None:
     if is_cancelled is not None and is_cancelled():
         raise Cancelled()
+
+
+def geometry_for(obs: Observations, settings: CalibrationSettings) -> Geometry:
+    """:func:`compute_geometry` with the settings' lever arms: for a rig
+    (``settings.cameras``) each image with its head's (:func:`.rig.rig_geometry`)."""
+    if settings.cameras:
+        from .rig import rig_geometry
+
+        return rig_geometry(obs, settings)
+    return compute_geometry(obs, settings.frame, settings.lever_camera_m, settings.lever_gnss_m)
 
 
 def calibrate(

@@ -36,7 +36,7 @@ from .system import DriftEstimate, Parameter, StripConsistency, SystemSettings, 
 from .time_delay import describe_velocity, exposure_velocity, pass_progress, reoriented
 
 __all__ = ["CameraResult", "CameraSettings", "RelativeRotation", "RigCheck", "calibrate_rig",
-           "camera_indices", "validate_cameras"]
+           "camera_indices", "rig_geometry", "validate_cameras"]
 
 #: Diagnostics of a head's own run that concern the head (prefixed with it); the
 #: others concern the flight and are kept once.
@@ -140,10 +140,27 @@ def _head_diagnostic(d: Diagnostic, index: int, cam_id: str) -> Diagnostic:
     return replace(d, message=f"camera {cam_id}: {d.message}", check=check)
 
 
+def rig_geometry(obs: Observations, settings, camera_index: np.ndarray | None = None,
+                 geometry=None):
+    """The frames of a rig's images, each with its head's lever arm; ``geometry`` itself
+    when it was computed with those (``Geometry.lever_m``), else computed anew (a
+    geometry of one lever arm for all images is not a rig's)."""
+    cams = settings.cameras
+    if camera_index is None:
+        camera_index = camera_indices(obs, [c.id for c in cams])
+    levers = np.array([np.asarray(c.lever_camera_m, float) for c in cams])[camera_index]
+    lever = levers - np.asarray(settings.lever_gnss_m, float)
+    if geometry is not None and geometry.lever_m is not None and \
+            np.shape(geometry.lever_m) == lever.shape and np.array_equal(geometry.lever_m, lever):
+        return geometry
+    return compute_geometry(obs, settings.frame, levers, settings.lever_gnss_m)
+
+
 def _sub_settings(settings, cam: CameraSettings, image_ids: np.ndarray):
     """The one-camera settings of a head: its mounting and lever arm, no system
     estimate of its own (the shared one is done on all heads), the project's
-    exclude/include lists cut to its images."""
+    exclude/include lists cut to its images, the strips switched off for all heads
+    and for this one (``settings.disabled_camera_strips``)."""
     system = settings.system
     if system is not None:
         system = SystemSettings(shift="none", lever_arm=False, dc=False,
@@ -153,9 +170,13 @@ def _sub_settings(settings, cam: CameraSettings, image_ids: np.ndarray):
     def mine(ids: list) -> list:
         arr = np.asarray([str(i) for i in ids], dtype=str)
         return arr[np.isin(arr, image_ids)].tolist() if arr.size else []
+    own = [str(x) for x in settings.disabled_camera_strips.get(cam.id, [])]
+    strips = settings.strips if not own else replace(
+        settings.strips, disabled=list(settings.strips.disabled) + own)
     return replace(settings, mounting=np.asarray(cam.mounting, float),
                    lever_camera_m=tuple(map(float, cam.lever_camera_m)), cameras=[],
-                   system=system, exclude=mine(settings.exclude), include=mine(settings.include))
+                   system=system, exclude=mine(settings.exclude), include=mine(settings.include),
+                   strips=strips)
 
 
 def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
@@ -211,6 +232,9 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
     if disabled - set(ids):
         warnings.append("disabled camera(s) not found: " + ", ".join(sorted(disabled - set(ids))))
     enabled = [cid not in disabled for cid in ids]
+    unknown = sorted(set(map(str, settings.disabled_camera_strips)) - set(ids))
+    if unknown:
+        warnings.append("disabled_camera_strips: camera(s) not found: " + ", ".join(unknown))
 
     def step(fraction: float, text: str) -> None:
         _check(is_cancelled)
@@ -218,9 +242,7 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
             progress(fraction, text)
 
     step(0.0, "frames")
-    if geometry is None:
-        levers = np.array([np.asarray(c.lever_camera_m, float) for c in cams])[camera_index]
-        geometry = compute_geometry(obs, settings.frame, levers, settings.lever_gnss_m)
+    geometry = rig_geometry(obs, settings, camera_index, geometry)
     step(0.3, "strips")
     labels, strip_ids = assign_strips(obs, settings.strips, warnings)
     for name, listed in (("exclude", settings.exclude), ("include", settings.include)):
@@ -369,6 +391,10 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
         pairs.append((sub.time_s[u], deviation_of(sub.angles_rad[u], sub.block_angles_rad)))
     rig = rig_check(ids, ref, enabled, [c.mounting for c in cams],
                     [cr.angles_rad for cr in cameras], [cr.sigma_rad for cr in cameras], pairs)
+    note = shared_outliers(obs.time_s, obs.image_id, flags["outlier"], camera_index, ids)
+    if note:
+        rig.notes.append(note)
+        warnings.append(note)
     warnings += [str(d) for d in found]
     step(1.0, "done")
     result = CalibrationResult(
@@ -397,6 +423,38 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
         return result
     return calibrate_rig(moved, settings, given_progress, is_cancelled, None,
                          _first_pass=result)
+
+
+#: At most this many exposures are named by :func:`shared_outliers`.
+MAX_NAMED_EXPOSURES = 5
+
+
+def shared_outliers(time_s: np.ndarray, image_id: np.ndarray, outlier: np.ndarray,
+                    camera_index: np.ndarray, ids: list[str]) -> str | None:
+    """The exposures flagged in two or more heads, as one line (None if none).
+
+    The heads' images of one exposure share its navigation record (same time): an
+    error of the navigation attitude or position there shows in every head, an error
+    of one head's AT in that head only; so an exposure flagged in several heads points
+    at its navigation.
+    """
+    rows = np.flatnonzero(outlier & np.isfinite(time_s))
+    if rows.size < 2:
+        return None
+    t, first, count = np.unique(time_s[rows], return_index=True, return_counts=True)
+    many = np.flatnonzero(count >= 2)
+    if many.size == 0:
+        return None
+    named = []
+    for k in many[np.argsort(-count[many], kind="stable")][:MAX_NAMED_EXPOSURES]:
+        heads = sorted({ids[c] for c in camera_index[rows][time_s[rows] == t[k]]},
+                       key=ids.index)
+        named.append(f"t = {t[k]:.3f} s ({image_id[rows[first[k]]]}: {len(heads)} heads, "
+                     f"{', '.join(heads)})")
+    return (f"{many.size} exposure(s) are outliers in two or more heads: "
+            + "; ".join(named) + ": the heads share the navigation record of an exposure "
+            "(one IMU, one antenna), so check those navigation records (attitude, position) "
+            "before the heads' AT")
 
 
 def _rig_velocity(obs: Observations, geometry, group: np.ndarray, in_strip: np.ndarray,
