@@ -226,6 +226,11 @@ def test_camera_selector_filters_the_points(qtbot, rig):
         x, y = w.angle_plot.strip_points(1, camera_colour(c))
         mine = (r.camera == cid) & drawn
         np.testing.assert_allclose(np.sort(y), np.sort(ang[mine, 1]), rtol=0, atol=1e-12)
+        # its strip means in its colour are its own strips' (not the reference head's)
+        seg = w.angle_plot.means[1].segments(camera_colour(c))
+        np.testing.assert_allclose(seg[:, 1], [np.degrees(st.angles_rad[1])
+                                               for st in r.cameras[c].strips], rtol=0,
+                                   atol=1e-12)
     # one head (the last listed, not the AT's last nor the reference)
     w.cameras.select(2)
     cam = r.cameras[2]
@@ -261,6 +266,13 @@ def test_camera_selector_filters_the_points(qtbot, rig):
                                rtol=0, atol=1e-12)
     w.angle_time_box.setChecked(False)
     w.cameras.select(None)
+    # a point picked in a plot: its row in the tree shown (camera and strip opened)
+    i = int(order[3])
+    w.select_image(i)
+    current = w.tree.currentIndex()
+    assert w.tree_model.image_of(current) == i
+    assert w.tree.isExpanded(current.parent()) and w.tree.isExpanded(current.parent().parent())
+    assert current.parent().parent() == w.tree_model.index(2, 0)  # camera 2's row
     assert plotted(w.angle_plot, 0)[0].size == int(drawn.sum())
     assert N_COLORS + camera_colour(0) in set(w.angle_plot.points[0].styles().tolist())
 
