@@ -411,3 +411,24 @@ def test_blocks_cameras_strips_tree(qtbot, qtmodeltester):
     assert model.index(0, 0, model.index(0, 0, model.index(0, 0))).data(CHECK) == \
         Qt.CheckState.Checked
     qtmodeltester.check(model)  # last: attached, it would walk the model at every signal
+
+
+# ---- the files of a rig: watched, missing ones relocated ---------------------------------
+def test_every_at_file_of_a_rig_is_watched_and_relocatable(tmp_path):
+    from dgcalib_gui.gui.file_watch import apply_relocations, missing_inputs, watched_files
+    from dgcalib_gui.gui.worker import _largest_input
+
+    path = write_rig(tmp_path / "files", "files")
+    project = Project.load(path)
+    at = [tmp_path / "files" / f"at_{h.id}.txt" for h in HEADS]
+    assert set(at) <= set(watched_files(project))
+    assert _largest_input(project) == max(p.stat().st_size for p in
+                                          [*at, tmp_path / "files" / "nav.txt"])
+    moved = tmp_path / "elsewhere.txt"
+    at[2].rename(moved)  # camera 3's file (listed third in at.files)
+    missing = missing_inputs(project)
+    assert [(m.key, m.path) for m in missing] == [("at.files[2].path", at[2])]
+    assert apply_relocations(project, missing, {"at.files[2].path": str(moved)}) == \
+        ["at.files[2].path"]
+    assert project.data["at"]["files"][2] == {"camera": "3", "path": str(moved)}
+    assert missing_inputs(project) == []

@@ -52,7 +52,8 @@ def watched_files(project: Project) -> list[Path]:
     """The project file and every input file it names (that exist or not)."""
     files = [] if project.path is None else [project.path]
     for block in project.blocks:
-        files += [block.at_path, block.navigation_path]
+        files += [path for _, path, _ in block.at_paths]  # a rig's at.files: every one
+        files.append(block.navigation_path)
         if block.events_path is not None:
             files.append(block.events_path)
     return list(dict.fromkeys(Path(os.path.abspath(f)) for f in files))
@@ -167,6 +168,11 @@ def missing_inputs(project: Project) -> list[MissingInput]:
                         continue  # a folder or a glob of images (io/dji_images.py)
                     if not p.is_file():
                         out.append(MissingInput(f"{block.prefix}{name}.{f}", section, f, p))
+            for i, entry in enumerate(section.get("files") or [] if name == "at" else []):
+                value = entry.get("path") if isinstance(entry, dict) else None
+                if isinstance(value, str) and value and not project.resolve(value).is_file():
+                    out.append(MissingInput(f"{block.prefix}at.files[{i}].path", entry, "path",
+                                            project.resolve(value)))  # a rig's AT per head
     return out
 
 

@@ -35,8 +35,14 @@ from typing import Any
 import numpy as np
 from PySide6.QtCore import QObject, Signal, Slot
 
-from ..core.calibration import CalibrationResult, CalibrationSettings, assign_strips, calibrate
-from ..core.geometry import Geometry, compute_geometry
+from ..core.calibration import (
+    CalibrationResult,
+    CalibrationSettings,
+    assign_strips,
+    calibrate,
+    geometry_for,
+)
+from ..core.geometry import Geometry
 from ..errors import Cancelled, InputError
 from ..io.loader import ProjectData, load_project_data
 from ..io.project import Project
@@ -131,12 +137,13 @@ def _load_in_child(project: Project):
 def _largest_input(project: Project) -> int:
     size = 0
     for block in project.blocks:
-        for get in ("at_path", "navigation_path", "events_path"):
-            try:
-                path = getattr(block, get)
+        try:  # (a rig's at.files: every one)
+            paths = [p for _, p, _ in block.at_paths] + [block.navigation_path,
+                                                         block.events_path]
+            for path in paths:
                 size = max(size, os.path.getsize(path) if path is not None else 0)
-            except (OSError, KeyError, TypeError):
-                return 0  # let the reader in this thread report it
+        except (OSError, KeyError, TypeError):
+            return 0  # let the reader in this thread report it
     return size
 
 
@@ -169,17 +176,6 @@ def strip_layout(data: ProjectData, settings: CalibrationSettings,
     index_of = {sid: i for i, sid in enumerate(ids)}
     index = np.array([index_of.get(str(s), -1) for s in labels], dtype=np.intp)
     return ids, index
-
-
-def image_levers_m(obs, settings: CalibrationSettings):
-    """The camera lever arm of each image: its own head's for a rig (as core/rig.py
-    computes it), else the project's one."""
-    if not settings.cameras:
-        return settings.lever_camera_m
-    from ..core.rig import camera_indices
-
-    index = camera_indices(obs, [c.id for c in settings.cameras])
-    return np.array([np.asarray(c.lever_camera_m, float) for c in settings.cameras])[index]
 
 
 def run(source: Project | ProjectData, settings: CalibrationSettings, state: TaskState,
@@ -222,8 +218,7 @@ def run(source: Project | ProjectData, settings: CalibrationSettings, state: Tas
     key = settings.geometry_key()
     if geometry is None or geometry_key != key:
         state.set_progress(0.15, "frames")
-        geometry = compute_geometry(data.obs, settings.frame, image_levers_m(data.obs, settings),
-                                    settings.lever_gnss_m)
+        geometry = geometry_for(data.obs, settings)  # a rig: each image its head's lever arm
 
     def progress(fraction: float, text: str) -> None:
         state.set_progress(0.2 + 0.8 * fraction, text)
