@@ -24,7 +24,7 @@ A head switched off (``CameraResult.enabled`` false) has no image ``used`` nor
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -71,6 +71,19 @@ def _strip_estimates(result, c: int, kind: str) -> tuple[np.ndarray, np.ndarray]
         mean = np.array([s.pc_mean_m for s in strips], float).reshape(-1, 3)
         sigma = np.array([s.pc_std_m for s in strips], float).reshape(-1, 3)
     return mean, sigma
+
+
+def _later_fields(series: SeriesData, mask: np.ndarray) -> dict:
+    """Fields a later :class:`SeriesData` may have (issue 18's forced-in markers, default
+    ranges, per-strip box plots, all of every head): cut to ``mask`` or dropped."""
+    names = {f.name for f in fields(series)}
+    out: dict = {}
+    if "forced" in names and series.forced is not None:
+        out["forced"] = series.forced[mask[series.forced]]
+    for name in ("boxes", "y_range"):  # per strip of all heads: not this view's
+        if name in names:
+            out[name] = None
+    return out
 
 
 def _head_rank(x_label: str, x: np.ndarray, time_s: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -141,7 +154,8 @@ def camera_series(series: SeriesData, result, camera: int | None, kind: str,
     out = replace(series, x=x, values=values, points=np.flatnonzero(points),
                   outlier=series.outlier[mask[series.outlier]],
                   excluded=series.excluded[mask[series.excluded]], strip_lo=lo, strip_hi=hi,
-                  strip_mean=mean, strip_sigma=sigma, block=block, lines=lines)
+                  strip_mean=mean, strip_sigma=sigma, block=block, lines=lines,
+                  **_later_fields(series, mask))
     return out, si, strip_enabled & bool(camera_enabled[camera])
 
 
@@ -169,7 +183,8 @@ def _all_heads(series: SeriesData, result, kind: str, si, cam, drawn, strip_enab
     out = replace(series, points=np.flatnonzero(drawn), strip_lo=lo, strip_hi=hi,
                   strip_mean=np.concatenate(means).reshape(-1, 3),
                   strip_sigma=np.concatenate(sigmas).reshape(-1, 3), block=None,
-                  lines=[np.zeros((0, 4))] * 3, strip_colour=colour, legend=legend)
+                  lines=[np.zeros((0, 4))] * 3, strip_colour=colour, legend=legend,
+                  **_later_fields(series, np.ones(si.size, bool)))
     return out, group, enabled
 
 
