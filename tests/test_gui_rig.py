@@ -363,6 +363,15 @@ def test_one_camera_shows_no_camera_level(qtbot, rig, tmp_path):
     assert not w.cameras.selector.isVisibleTo(w) and w.cameras.selector.count() == 0
     assert not w.results.tabs.isTabVisible(w.cameras.tab_index)
     assert w.angle_plot.legend_texts() == []
+    # a rig of one camera (cameras with one entry) is one camera in the window too
+    path = write_rig(tmp_path / "named", "column", sim=simulate(heads=HEADS[:1]))
+    with qtbot.waitSignal(w.resultApplied, timeout=TIMEOUT) as blocker:
+        assert w.open_project(path, run_calibration=True)
+    r = blocker.args[0].result
+    assert [c.id for c in r.cameras] == ["1"]
+    assert model.n_cameras == 0 and model.index(0, 0).data() == f"Strip {r.strips[0].id}"
+    assert w.cameras.selector.count() == 0
+    assert not w.results.tabs.isTabVisible(w.cameras.tab_index)
 
 
 # ---- Block > Camera > Strip (no calibration: the model alone) ------------------------------
