@@ -247,7 +247,7 @@ class CameraTreeMixin:
         if not self.n_cameras:
             return super().hasChildren(parent)
         if not parent.isValid():
-            return bool(self.strip_ids)
+            return self.rowCount() > 0
         if parent.column() != 0:
             return False
         kind, n = self._kind(parent)

@@ -22,7 +22,7 @@ from PySide6.QtWidgets import QComboBox, QLabel, QVBoxLayout, QWidget
 from .camera_filter import camera_series, is_rig
 from .camera_tree import rig_camera_ids
 from .result_view import residual_series, restyle, show_output
-from .results_panel import CopyableTableView, _cell, _sortable, fmt
+from .results_panel import SORT_ROLE, CopyableTableView, _cell, _sortable, fmt
 
 CAMERA_COLUMNS = ("Camera", "On", "Images", "Used", "ex [°]", "ey [°]", "ez [°]", "σex [°]",
                   "σey [°]", "σez [°]", "dlx [m]", "dly [m]", "dlz [m]", "Notes")
@@ -51,6 +51,7 @@ class CamerasTab(QWidget):
         mono = QFontDatabase.systemFont(QFontDatabase.SystemFont.FixedFont)
         self.camera_model = QStandardItemModel(0, len(CAMERA_COLUMNS), self)
         self.camera_model.setHorizontalHeaderLabels(list(CAMERA_COLUMNS))
+        self.camera_model.setSortRole(SORT_ROLE)  # numbers sort as numbers
         self.camera_table = CopyableTableView()
         self.camera_table.setModel(self.camera_model)
         self.camera_table.setFont(mono)
@@ -58,6 +59,7 @@ class CamerasTab(QWidget):
         self.rig_label.setWordWrap(True)
         self.rig_model = QStandardItemModel(0, len(RIG_COLUMNS), self)
         self.rig_model.setHorizontalHeaderLabels(list(RIG_COLUMNS))
+        self.rig_model.setSortRole(SORT_ROLE)
         self.rig_table = CopyableTableView()
         self.rig_table.setModel(self.rig_model)
         self.rig_table.setFont(mono)
