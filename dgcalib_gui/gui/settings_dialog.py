@@ -40,6 +40,7 @@ from ..core.system import SHIFT_MODELS
 from ..errors import InputError
 from ..io.project import ANGLE_UNITS, DEFAULTS, Project
 from ..io.schema_nodes import ELLIPSOID_LIMITS
+from . import rig_settings
 from .range_spin import NOT_SET, NOT_SET_VALUE, RangeSpinBox
 
 #: Mounting presets ``M`` (``R_c^b = Rx(ex) Ry(ey) Rz(ez) M``), see docs/method.md.
@@ -242,6 +243,7 @@ class SettingsDialog(QDialog):
         for box in self.numbers:
             box.checked.connect(self._update_ok)
         self.load(project)
+        rig_settings.disable_camera_widgets(self)  # a rig: each camera's own (cameras[])
 
     # ---- project <-> widgets --------------------------------------------------
     def load(self, project: Project) -> None:
@@ -397,7 +399,7 @@ class SettingsDialog(QDialog):
         c = self.focal.number()
         if c != self._camera(d)["focal_length_mm"]:
             d.setdefault("camera", {})["focal_length_mm"] = c
-        return d
+        return rig_settings.without_camera_keys(d)
 
     def time_delay_value(self) -> bool | str:
         """``system.time_delay``: false, true (one dt) or ``"block"`` (one per block)."""

@@ -35,6 +35,7 @@ from PySide6.QtGui import QKeySequence, QUndoCommand, QUndoStack
 from PySide6.QtWidgets import QDockWidget, QMenu, QUndoView
 
 from ..io.project import Project
+from .camera_tree import CameraTreeMixin
 from .project_tree import ProjectTreeModel
 
 if TYPE_CHECKING:
@@ -43,7 +44,7 @@ if TYPE_CHECKING:
 #: Steps kept (each holds only the top-level project keys it changed).
 UNDO_LIMIT = 500
 _ABSENT = object()
-_TREE_KINDS = ("image", "strip", "block")
+_TREE_KINDS = ("image", "strip", "block", "camera")
 
 
 def _changed_keys(before: dict, after: dict) -> dict[str, Any]:
@@ -347,12 +348,20 @@ def set_image_overrides(project: Project, ids: list[str], overrides: list[str | 
     return changed
 
 
-class UndoTreeModel(ProjectTreeModel):
-    """The project tree whose checkbox edits go through the undo stack."""
+class UndoTreeModel(CameraTreeMixin, ProjectTreeModel):
+    """The project tree (with a rig's camera level) whose checkbox edits go through the
+    undo stack."""
 
     def __init__(self, undo: ProjectUndo, parent: QObject | None = None) -> None:
         super().__init__(parent)
+        self._init_cameras()
         self.undo = undo
+
+    def set_camera_enabled(self, c: int, enabled: bool) -> bool:
+        cid = self.camera_ids[c]
+        return self.undo.record("camera", lambda: super(UndoTreeModel, self)
+                                .set_camera_enabled(c, enabled),
+                                f"{'Enable' if enabled else 'Disable'} camera {cid}", cid)
 
     def set_image_checked(self, i: int, checked: bool) -> bool:
         iid = str(self.image_id[i])
