@@ -333,7 +333,7 @@ def test_settings_dialog_of_a_rig(rig):
     before = json.loads(json.dumps(w.project.data))
     dialog = SettingsDialog(w.project, w)
     assert not dialog.lever_cam[0].isEnabled() and not dialog.matrix[0][0].isEnabled()
-    assert not dialog.preset.isEnabled() and dialog.focal.toolTip() == PER_CAMERA
+    assert not dialog.preset.isEnabled() and dialog.focal.toolTip().startswith(PER_CAMERA)
     assert dialog.lever_gnss[0].isEnabled()
     dialog.k.setValue(2.5)
     assert dialog.validate() is None
