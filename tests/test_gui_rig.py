@@ -441,3 +441,18 @@ def test_every_at_file_of_a_rig_is_watched_and_relocatable(tmp_path):
         ["at.files[2].path"]
     assert project.data["at"]["files"][2] == {"camera": "3", "path": str(moved)}
     assert missing_inputs(project) == []
+
+
+def test_the_cameras_tab_does_not_widen_the_results_dock(rig):
+    """Its wide tables (hidden or shown) leave the dock's size hint to the other tabs: with
+    them counted the results dock took 620 of 1400 px and squeezed the tree."""
+    tabs = rig["window"].results.tabs
+    page = rig["window"].cameras.tab
+    with_tab = tabs.sizeHint().width()
+    tabs.removeTab(rig["window"].cameras.tab_index)
+    try:
+        assert tabs.sizeHint().width() == with_tab
+        assert page.sizeHint().width() > with_tab  # (what would have widened it)
+    finally:
+        rig["window"].cameras.tab_index = tabs.insertTab(rig["window"].cameras.tab_index, page,
+                                                          "Cameras")

@@ -17,7 +17,7 @@ import math
 import numpy as np
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QFontDatabase, QStandardItemModel
-from PySide6.QtWidgets import QComboBox, QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QComboBox, QLabel, QSizePolicy, QVBoxLayout, QWidget
 
 from .camera_filter import camera_series, is_rig
 from .camera_tree import rig_camera_ids
@@ -134,6 +134,9 @@ class RigView:
         window.tabs.setCornerWidget(self.selector, Qt.Corner.TopRightCorner)
         self.selector.setVisible(False)
         self.tab = CamerasTab()
+        # its wide tables must not widen the results dock (a stacked layout leaves a page
+        # of Ignored policy out of its size hint, a hidden tab's too)
+        self.tab.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         tabs = window.results.tabs
         self.tab_index = tabs.addTab(self.tab, "Cameras")
         tabs.setTabToolTip(self.tab_index, "Per camera: boresight, lever-arm correction, "
