@@ -334,7 +334,7 @@ def marker_styles(index: np.ndarray, strip_index: np.ndarray,
     return ((si >= 0) & on[np.clip(si, 0, on.size - 1)]).astype(np.intp)
 
 
-def header_legend(layout: pg.GraphicsLayout, row: int, columns: int = 6) -> pg.LegendItem:
+def header_legend(layout: pg.GraphicsLayout, row: int, columns: int = 4) -> pg.LegendItem:
     """A legend in its own row of ``layout``, above the panels: never over data."""
     legend = pg.LegendItem(offset=None, labelTextSize="8pt", colCount=columns,
                            horSpacing=8, pen=None, brush=None)

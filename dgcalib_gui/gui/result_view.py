@@ -34,6 +34,10 @@ def residual_view_combo() -> QComboBox:
         box.addItem(text, key)
         box.setItemData(box.count() - 1, tip, Qt.ItemDataRole.ToolTipRole)
     box.setToolTip("Components of Fig. 6. " + RESIDUAL_VIEWS["track"][1])
+    # sized for about 30 characters (longer texts elided), not the longest item: the
+    # plot tabs' minimum width would squeeze the side docks
+    box.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+    box.setMinimumContentsLength(30)
     return box
 
 
