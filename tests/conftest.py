@@ -1,8 +1,16 @@
 """Shared fixtures: where the sample projects and the real data live."""
 
 import os
+import sys
 import threading
 from pathlib import Path
+
+# Byte code cached (__pycache__, git-ignored) even where the environment says not to
+# (PYTHONDONTWRITEBYTECODE): else each xdist worker and each of the tests' CLI and GUI
+# subprocesses compiles every module again, and pytest rewrites every test module's
+# asserts on every run (together a fifth of the suite's CPU time here).
+sys.dont_write_bytecode = False
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
 # The GUI tests need no display; without one Qt would abort.
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")

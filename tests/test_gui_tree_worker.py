@@ -169,3 +169,24 @@ def test_screenshot_of_a_missing_project_fails_cleanly(tmp_path):
     assert proc.returncode == 2
     assert "nope.dgcal" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "x.png").exists()
+
+
+def test_a_result_sent_before_the_cancel_is_dropped(qapp):
+    """The task had finished (its result queued for the GUI thread) when the GUI cancelled
+    it: the result is stale and must not be shown (an undo of several steps showed the
+    result of a cancelled read as the final one)."""
+    from dgcalib_gui.gui.worker import TaskRunner
+
+    runner = TaskRunner()
+    got: list = []
+    runner.resultReady.connect(lambda out: got.append(("result", out)))
+    runner.cancelled.connect(lambda: got.append(("cancelled", None)))
+    runner.start(lambda state: 42)
+    assert runner.wait()  # finished; its done signal waits in the GUI thread's queue
+    runner.cancel()
+    qapp.processEvents()
+    assert got == [("cancelled", None)] and not runner.running
+    runner.start(lambda state: 43)  # not cancelled: delivered
+    assert runner.wait()
+    qapp.processEvents()
+    assert got[-1] == ("result", 43)

@@ -336,6 +336,9 @@ class TaskRunner(QObject):
     @Slot(int, object)
     def _on_done(self, generation: int, out: object) -> None:
         if self._current(generation):
+            if self._state.is_cancelled():  # cancelled after it had sent its result: a
+                self._on_cancelled(generation)  # stale result, never shown
+                return
             self._state = None
             self.resultReady.emit(out)
             self.finished.emit()
