@@ -20,9 +20,9 @@ import tempfile  # noqa: E402
 
 os.environ["DGCALIB_SETTINGS_DIR"] = tempfile.mkdtemp(prefix="dgcalib-test-settings-")
 
-import pytest
+import pytest  # noqa: E402
 
-from dgcalib_gui.errors import Cancelled
+from dgcalib_gui.errors import Cancelled  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 SAMPLES = REPO / "sample_projects"
