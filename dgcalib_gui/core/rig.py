@@ -358,8 +358,7 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
                 lever_arm=[] if system is None else system.camera_lever_arm[c]
                 if system.camera_lever_arm else [],
                 notes=[f"camera {cam.id}: no image of this camera in the data: no estimate"]))
-            warnings.append(cameras[-1].notes[0])
-            continue
+            continue  # its note goes to the warnings with every head's notes below
         head = [_head_diagnostic(d, c, cam.id) for d in sub.diagnostics
                 if d.code in _PER_HEAD_CODES and d.code != "large-misalignment"]
         head += check_mounting(c, cam.id, sub.block_angles_rad, M,
