@@ -38,3 +38,14 @@ def test_a_camera_without_images_is_warned_once(sim):
         res = calibrate(rig_observations(sim), st)
     hits = [w for w in res.warnings if "camera X" in w and "no image" in w]
     assert len(hits) == 1, res.warnings
+
+
+def test_the_docs_rig_example_is_a_valid_project_whose_forward_head_is_ry45_nadir():
+    text = (ROOT / "docs" / "camera-rigs.md").read_text(encoding="utf-8")
+    block = re.search(r"## The project\s+```json\n(.*?)```", text, re.S).group(1)
+    cams = {c["id"]: np.array(c["mounting"], float) for c in json.loads(block)["cameras"]}
+    for cid, M in cams.items():
+        assert is_rotation(M), cid  # a user copying the example must not be refused
+    t = np.radians(45.0)
+    ry = np.array([[np.cos(t), 0, np.sin(t)], [0, 1, 0], [-np.sin(t), 0, np.cos(t)]])
+    np.testing.assert_allclose(cams["F"], ry @ cams["N"], atol=1e-6)  # as the text says
