@@ -49,3 +49,51 @@ def test_the_docs_rig_example_is_a_valid_project_whose_forward_head_is_ry45_nadi
     t = np.radians(45.0)
     ry = np.array([[np.cos(t), 0, np.sin(t)], [0, 1, 0], [-np.sin(t), 0, np.cos(t)]])
     np.testing.assert_allclose(cams["F"], ry @ cams["N"], atol=1e-6)  # as the text says
+
+
+def _rot_y_deg(d: float) -> np.ndarray:
+    t = np.radians(d)
+    return np.array([[np.cos(t), 0, np.sin(t)], [0, 1, 0], [-np.sin(t), 0, np.cos(t)]])
+
+
+def _rig_file(m_f: np.ndarray, turn_deg: float) -> dict:
+    """Two heads: N (reference, nadir) and F; F's calibrated R_c^b fixed (the true head
+    turned by ``turn_deg`` about body y), its nominal ``m_f``: boresight and D follow."""
+    from dgcalib_gui.core.rotations import matrix_to_xyz
+
+    m_n = np.diag([1.0, -1.0, -1.0])
+    r_f = _rot_y_deg(45.0 + turn_deg) @ m_n  # the calibrated head
+    e_f = r_f @ m_f.T
+    ex, ey, ez = np.degrees(matrix_to_xyz(e_f))
+    bore = {"ex_deg": ex, "ey_deg": ey, "ez_deg": ez, "sigma_deg": [1e-4] * 3, "n_images": 9}
+    zero = {"ex_deg": 0.0, "ey_deg": 0.0, "ez_deg": 0.0, "sigma_deg": [1e-4] * 3,
+            "n_images": 9}
+    rel = m_n.T @ r_f
+    return {"cameras": [{"id": "N", "mounting": m_n.tolist(), "boresight": zero},
+                        {"id": "F", "mounting": m_f.tolist(), "boresight": bore}],
+            "rig": {"reference": "N", "relative": [
+                {"camera": "N", "rotation": np.eye(3).tolist(), "angles_deg": [0.0] * 3,
+                 "sigma_deg": [0.0] * 3},
+                {"camera": "F", "rotation": rel.tolist(),
+                 "angles_deg": list(np.degrees(matrix_to_xyz(m_n @ rel @ m_f.T))),
+                 "sigma_deg": [1e-4] * 3}]}}
+
+
+@pytest.mark.parametrize("turn_deg", [0.0, 0.03])
+def test_compare_names_the_real_rig_change_when_a_nominal_mounting_changed(turn_deg):
+    from dgcalib_gui.io.compare import Comparison
+    from dgcalib_gui.io.compare_rig import rig_rows
+
+    m_f = _rot_y_deg(45.0) @ np.diag([1.0, -1.0, -1.0])
+    a = _rig_file(m_f, 0.0)
+    b = _rig_file(_rot_y_deg(0.05) @ m_f, turn_deg)  # B's nominal turned 0.05 deg
+    out = Comparison("A", "B", 2.576, "test")
+    rig_rows(out, a, b, 2.576)
+    rows = {r.name: r for r in out.rows}
+    # the deviation rows see the nominal's change too (as documented) ...
+    assert rows["camera F rig b"].diff == pytest.approx(turn_deg - 0.05, abs=1e-9)
+    # ... and a note gives what the head itself did, relative to the reference
+    note = [n for n in out.notes if n.startswith("camera F: its rig rows")]
+    assert len(note) == 1, out.notes
+    assert float(re.search(r"changed by ([\d.]+) deg", note[0]).group(1)) == \
+        pytest.approx(turn_deg, abs=2e-6)

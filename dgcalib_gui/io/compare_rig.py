@@ -45,6 +45,7 @@ def rig_rows(out: Comparison, a: dict, b: dict, z: float) -> None:
         [f"{c['id']} (B)" for c in cb if c["id"] not in {x["id"] for x in ca}]
     if only:
         out.notes.append("cameras in one file only, not compared: " + ", ".join(only))
+    moved = set()  # cameras whose nominal mounting differs between the files
     for cam_a in common:
         cam_b = by_b[cam_a["id"]]
         xa, xb = cam_a["boresight"], cam_b["boresight"]
@@ -55,13 +56,15 @@ def rig_rows(out: Comparison, a: dict, b: dict, z: float) -> None:
                                  xb.get(f"{n}_deg"), sb[j], z))
         if not np.allclose(np.array(cam_a["mounting"], float), np.array(cam_b["mounting"],
                                                                           float), atol=1e-9):
+            moved.add(cam_a["id"])
             out.notes.append(f"camera {cam_a['id']}: the two files give different nominal "
                              "mountings; its boresight rows compare angles about different "
                              "axes")
-    _relative_rows(out, a, b, [c["id"] for c in common], z)
+    _relative_rows(out, a, b, [c["id"] for c in common], z, moved)
 
 
-def _relative_rows(out: Comparison, a: dict, b: dict, ids: list[str], z: float) -> None:
+def _relative_rows(out: Comparison, a: dict, b: dict, ids: list[str], z: float,
+                   moved: set[str] = frozenset()) -> None:
     from ..core.rig_check import relative_change
 
     ra, rb = a.get("rig"), b.get("rig")
@@ -87,6 +90,17 @@ def _relative_rows(out: Comparison, a: dict, b: dict, ids: list[str], z: float) 
         for j, n in enumerate("abc"):
             out.rows.append(_relative(f"camera {cid} rig {n}", ha, hb, j, diff[j], sigma[j],
                                       significant[j]))
+        if moved & {cid, ra["reference"]}:
+            # the rows compare deviations from two different nominals: name what the
+            # calibrated relative rotation itself did
+            turn = np.array(ha["rotation"], float).T @ np.array(hb["rotation"], float)
+            skew = turn - turn.T  # atan2 of both parts: exact for small angles too
+            sin2 = np.linalg.norm([skew[2, 1], skew[0, 2], skew[1, 0]])
+            angle = np.degrees(np.arctan2(sin2, np.trace(turn) - 1))
+            out.notes.append(f"camera {cid}: its rig rows include the change of the nominal "
+                             "mounting (its own or the reference's); its calibrated relative "
+                             "rotation R_rel = (R_c_ref^b)^T R_c^b changed by "
+                             f"{angle:.6f} deg")
 
 
 def _relative(name: str, ha: dict, hb: dict, j: int, diff: float, sigma: float,
