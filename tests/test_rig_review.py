@@ -97,3 +97,24 @@ def test_compare_names_the_real_rig_change_when_a_nominal_mounting_changed(turn_
     assert len(note) == 1, out.notes
     assert float(re.search(r"changed by ([\d.]+) deg", note[0]).group(1)) == \
         pytest.approx(turn_deg, abs=2e-6)
+
+
+def test_report_of_a_rig_whose_navigation_has_records_without_an_at_image(tmp_path, capsys):
+    """A navigation line without an AT image (an image dropped from the AT) is a warning
+    for calibrate; the report's georef check (AT images only) must not refuse it."""
+    from rig_io_data import simulate, write_rig
+
+    from dgcalib_gui.cli import main
+
+    path = write_rig(tmp_path / "rig", "files", simulate())
+    at3 = tmp_path / "rig" / "at_3.txt"
+    lines = at3.read_text(encoding="utf-8").splitlines(keepends=True)
+    at3.write_text("".join(lines[:-1]), encoding="utf-8")  # head 3 lost its last image
+    calib = tmp_path / "c.json"
+    assert main(["calibrate", str(path), "-o", str(calib)]) == 0
+    capsys.readouterr()
+    assert main(["report", str(path), "--calibration", str(calib),
+                 "-o", str(tmp_path / "r.html")]) == 0
+    out = capsys.readouterr().out
+    n_at = json.loads(calib.read_text(encoding="utf-8"))["images"]
+    assert f"georef check: {len(n_at)} images" in out

@@ -523,13 +523,18 @@ def check_project(project: Project, calibration: dict, *, apply_shifts: bool = F
     warnings: list[str] = []
     if cal is None:
         cal, warnings = calibration_for_project(project, calibration, source)
+    ids, xyz, opk = project_at(project)
     if eo is None:
         if nav is None:
             nav, _ = project_navigation(project)
+        if project.data.get("cameras"):
+            # a rig knows the head of the AT's images only; the check needs no other
+            keep = np.isin(np.asarray(nav.image_id).astype(str), np.asarray(ids).astype(str))
+            nav = replace(nav, **{k: None if v is None else np.asarray(v)[keep]
+                                  for k, v in vars(nav).items()})
         frame, origin = _frame_of(project, calibration, project.at["frame"])
         eo = georef_images(project, calibration, nav, cal, warnings, frame=frame,
                            ltp_origin_deg=origin, crs=project.crs, apply_shifts=apply_shifts)
-    ids, xyz, opk = project_at(project)
     result = georef_check(eo, ids, xyz, opk, shifts_applied=apply_shifts)
     result.warnings = warnings
     return result
