@@ -98,7 +98,8 @@ def test_info_and_summary_name_the_heads(run, capsys):
     assert main(["calibrate", str(run["a"][0]), "-o", str(run["a"][1].with_name("c2.json"))]) \
         == 0
     out = capsys.readouterr().out
-    assert "cameras (3; the rows above are camera 1's, the reference), degrees:" in out
+    assert ("cameras (3; the boresight and strip angles above are camera 1's, the reference; "
+            "their image counts and the shifts are of all heads), degrees:") in out
     rows = [line.split()[0] for line in out.splitlines()
             if re.match(r"  [123] +y +37 ", line)]
     assert rows == list(PROJECT_ORDER)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SAMPLES
 
 from dgcalib_gui.core.calibration import CalibrationSettings, calibrate
 from dgcalib_gui.core.geometry import FrameSettings
@@ -118,3 +119,28 @@ def test_report_of_a_rig_whose_navigation_has_records_without_an_at_image(tmp_pa
     out = capsys.readouterr().out
     n_at = json.loads(calib.read_text(encoding="utf-8"))["images"]
     assert f"georef check: {len(n_at)} images" in out
+
+
+def test_a_mounting_rounded_to_four_digits_is_refused_saying_so(tmp_path):
+    """0.7071 for cos 45 deg: refused (1e-6), naming the rounding and the digits to give;
+    a matrix that is no rotation at all gets no such hint."""
+    import json
+
+    from dgcalib_gui.core.rotations import rounding_hint
+    from dgcalib_gui.errors import InputError
+    from dgcalib_gui.io.project import Project
+
+    c = 0.7071
+    rounded = [[c, 0.0, c], [0.0, -1.0, 0.0], [c, 0.0, -c]]
+    assert "0.70710678" in rounding_hint(rounded)
+    assert rounding_hint([[1, 0, 0], [0, 1, 0], [0, 0, 2]]) == ""
+    assert rounding_hint([[1, 0, 0], [0, 1, 0], [0, 0, -1]]) == ""  # a reflection
+    src = json.loads((SAMPLES / "oeepe_c1_5000" / "project.dgcal").read_text())
+    src["at"]["path"] = str(SAMPLES / "oeepe_c1_5000" / src["at"]["path"])
+    src["navigation"]["path"] = str(SAMPLES / "oeepe_c1_5000" / src["navigation"]["path"])
+    src["mounting"] = rounded
+    path = tmp_path / "p.dgcal"
+    path.write_text(json.dumps(src))
+    with pytest.raises(InputError, match=r"mounting: not a rotation .*orthonormal only to "
+                                         r"1\.9e-05 .*7 or more digits"):
+        Project.load(path)

@@ -226,6 +226,20 @@ def is_rotation(M: ArrayLike, tol: float = 1e-6) -> bool:
     return bool(np.allclose(M @ M.T, np.eye(3), atol=tol) and abs(np.linalg.det(M) - 1.0) < tol)
 
 
+def rounding_hint(M: ArrayLike, tol: float = 1e-6) -> str:
+    """For a matrix that :func:`is_rotation` refuses: ``"; ..."`` saying that it is a
+    rotation rounded to too few digits (orthonormal to 1e-3), else ``""``."""
+    M = np.asarray(M, dtype=float)
+    if M.shape != (3, 3) or not np.all(np.isfinite(M)) or np.linalg.det(M) < 0:
+        return ""
+    err = float(np.max(np.abs(M @ M.T - np.eye(3))))
+    if tol < err < 1e-3:
+        return (f"; it is orthonormal only to {err:.1e} (the limit is {tol:g}): a rotation "
+                "rounded to too few digits? give its elements to 7 or more digits (cos 45 deg "
+                "= 0.70710678)")
+    return ""
+
+
 def chordal_mean(R: np.ndarray, weights: ArrayLike | None = None) -> np.ndarray:
     """Rotation closest (Frobenius) to the mean of ``R`` (``(N, 3, 3)``), by SVD."""
     R = np.asarray(R, dtype=float)

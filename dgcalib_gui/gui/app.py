@@ -37,7 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "enu-direction (strips coloured by flight direction), track "
                         "(along-track, across-track, dU)")
     p.add_argument("--results-tab", type=int, default=0,
-                   help="results tab shown in the screenshot (0 strips, 1 blocks, 2 system)")
+                   help="results tab shown in the screenshot (0 strips, 1 blocks, 2 system, "
+                        "3 cameras of a rig)")
     p.add_argument("--version", action="version", version=f"dgcalib-gui {__version__}")
     return p
 

@@ -26,7 +26,7 @@ from .results_panel import SORT_ROLE, CopyableTableView, _cell, _sortable, fmt
 
 CAMERA_COLUMNS = ("Camera", "On", "Images", "Used", "ex [°]", "ey [°]", "ez [°]", "σex [°]",
                   "σey [°]", "σez [°]", "dlx [m]", "dly [m]", "dlz [m]", "Notes")
-RIG_COLUMNS = ("Camera", "On", "rx [°]", "ry [°]", "rz [°]", "σrx [°]", "σry [°]", "σrz [°]",
+RIG_COLUMNS = ("Camera", "On", "a [°]", "b [°]", "c [°]", "σa [°]", "σb [°]", "σc [°]",
                "Pairs")
 #: Text of a lever-arm cell that the flight cannot determine (its reason in the tooltip).
 NOT_DETERMINABLE = "not determinable"

@@ -21,7 +21,7 @@ from ..core.calibration import CalibrationSettings, StripSettings
 from ..core.diagnostics import InputDescription
 from ..core.frames import parse_crs
 from ..core.geometry import FrameSettings
-from ..core.rotations import is_rotation
+from ..core.rotations import is_rotation, rounding_hint
 from ..core.system import SystemSettings
 from ..errors import InputError
 from . import formats, schema, strict_json, units
@@ -307,7 +307,8 @@ class Project:
         mounting = self.mounting()
         if not is_rotation(mounting, tol=1e-6):
             raise self._fail("mounting: not a rotation (rows must be orthonormal with "
-                             f"determinant +1): {mounting.tolist()}")
+                             f"determinant +1): {mounting.tolist()}"
+                             + rounding_hint(mounting))
         self._validate_strips_and_images()
         validate_rig(self, self._fail)
 

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..core.rotations import is_rotation
+from ..core.rotations import is_rotation, rounding_hint
 
 if TYPE_CHECKING:  # pragma: no cover
     from .project import Block, Project
@@ -107,7 +107,8 @@ def validate_rig(project: Project, fail: Callable[[str], Exception]) -> None:
         mounting = np.array(cam["mounting"], dtype=float)
         if not is_rotation(mounting, tol=1e-6):
             raise fail(f"cameras[{i}].mounting: camera {cid!r}: not a rotation (rows must be "
-                       f"orthonormal with determinant +1): {mounting.tolist()}")
+                       f"orthonormal with determinant +1): {mounting.tolist()}"
+                       + rounding_hint(mounting))
     ids = list(seen)
     ref = d.get("reference_camera")
     if ref is not None and ref not in seen:

@@ -36,8 +36,9 @@ def rig_lines(result) -> list[str]:
     rig = getattr(result, "rig", None)
     ref = rig.reference if rig is not None else cameras[0].id
     w = max([8] + [len(c.id) + 1 for c in cameras])
-    lines = ["", f"cameras ({len(cameras)}; the rows above are camera {ref}'s, the "
-             "reference), degrees:",
+    lines = ["", f"cameras ({len(cameras)}; the boresight and strip angles above are camera "
+             f"{ref}'s, the reference; their image counts and the shifts are of all heads), "
+             "degrees:",
              f"  {'camera':{w}}{'on':>3} {'n':>5} {'used':>5} {'ex':>10} {'ey':>10} {'ez':>10}"
              f"  {'sigma ex, ey, ez':>26}"]
     for c in cameras:
