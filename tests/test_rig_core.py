@@ -219,6 +219,9 @@ def test_heads_with_too_few_images_are_reported_without_nan_warnings(sim):
     by = {c.id: c for c in res.cameras}
     assert by["R"].n_images == 2 and by["L"].n_images == 1 and by["X"].n_images == 0
     assert np.isfinite(by["R"].angles_rad).all()
+    assert any("only 2 images used" in n and "1 degree(s) of freedom" in n
+               for n in by["R"].notes)
+    assert not any("degree(s) of freedom" in n for n in by["F"].notes)
     assert np.isfinite(by["L"].angles_rad).all() and np.isnan(by["L"].sigma_rad).all()
     assert any("sigma is unknown" in n for n in by["L"].notes)
     assert np.isnan(by["X"].angles_rad).all() and "no image" in by["X"].notes[0]

@@ -51,6 +51,11 @@ _PER_HEAD_CODES = ("large-misalignment", "gimbal-lock", "image-scatter", "strip-
                    "strip-forced", "strips-disagree", "angle-unit")
 
 
+#: a head with fewer used images than this gets a note that its sigma rests on few
+#: degrees of freedom
+FEW_IMAGES = 5
+
+
 @dataclass
 class CameraSettings:
     """One head of a rig.
@@ -377,6 +382,10 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
             if w not in diag_text:
                 seen_warnings[w] = seen_warnings.get(w, 0) + 1
                 notes.append(f"camera {cam.id}: {w}")
+        if 2 <= sub.block_n_used < FEW_IMAGES:
+            notes.append(f"camera {cam.id}: only {sub.block_n_used} images used: its "
+                         f"boresight sigma rests on {sub.block_n_used - 1} degree(s) of "
+                         "freedom, and its outliers are hardly tested")
         a = sub.block_angles_rad
         cameras.append(CameraResult(
             cam.id, c, M, np.asarray(cam.lever_camera_m, float), cam.focal_length_mm,
