@@ -33,7 +33,8 @@ from .diagnostics import Diagnostic, ImplausibleInput
 from .geometry import Observations, compute_geometry
 from .rig_check import RelativeRotation, RigCheck, check_mounting, deviation_of, rig_check
 from .rotations import is_rotation, wrap_rad, xyz_to_matrix
-from .system import DriftEstimate, Parameter, StripConsistency, SystemSettings, estimate_system
+from .system import DriftEstimate, Parameter, StripConsistency, SystemSettings
+from .system_rig import estimate_rig_system
 from .time_delay import (
     describe_velocity,
     exposure_velocity,
@@ -314,7 +315,7 @@ def calibrate_rig(obs: Observations, settings, progress=None, is_cancelled=None,
         if delay:
             velocity, source, n_gap, n_none, why = _rig_velocity(
                 obs, geometry, group, strip_index >= 0, settings, rows_of)
-        system = estimate_system(
+        system = estimate_rig_system(
             geometry.pc_residual_m, geometry.R_b_enu, obs.time_s, used, group,
             list(strip_ids) or ["-"], block_index, block_ids,
             hag if np.all(np.isfinite(terrain)) else None, scale, settings.system,

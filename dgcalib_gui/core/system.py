@@ -44,7 +44,14 @@ import numpy as np
 from .rotations import wrap_rad
 from .stats import chi2_critical, chi2_sf
 from .system_drift import ALPHA, DriftEstimate, boresight_drift
-from .system_rig import RigColumns, _prefer_reference, _rig_lever_parameters
+from .system_rig import (
+    ExposureCovariance,
+    ExposureRows,
+    RigColumns,
+    _prefer_reference,
+    _rig_lever_parameters,
+    exposure_index,
+)
 from .time_delay import TIME_DELAY_MODES, TimeDelay, TimeDelayResult, dt_reason, nav_weights
 
 __all__ = ["ALPHA", "TIME_DELAY_MODES", "DriftEstimate", "TimeDelay", "TimeDelayResult",
@@ -179,6 +186,7 @@ def estimate_system(
     camera_index: np.ndarray | None = None,
     camera_ids: list[str] | None = None,
     reference_camera: int = 0,
+    exposure_cov: ExposureCovariance | None = None,
 ) -> SystemResult:
     """Lever arm, shifts (and drifts), camera constant and time delay by least squares.
 
@@ -216,6 +224,10 @@ def estimate_system(
         determined relative to it (a note says so). ``dc`` is not estimated for a rig.
     camera_ids : list of str, optional
     reference_camera : int
+    exposure_cov : ExposureCovariance, optional
+        A rig: the images of one exposure (equal ``time_s``, one shift group) share the
+        navigation error: each component weighted by the inverse of ``a I + b 1 1^T``
+        over the exposure (:mod:`.system_rig`) instead of the diagonal weights.
 
     Notes
     -----
@@ -255,6 +267,9 @@ def estimate_system(
         weighting = "navigation sigmas"
     else:
         W = np.broadcast_to(1.0 / np.maximum(sigma_m, 1e-6) ** 2, (n, 3))
+    if exposure_cov is not None:
+        W = np.broadcast_to(1.0 / exposure_cov.a_m2, (n, 3))
+        weighting = exposure_cov.how
 
     # ---- global parameters: columns G_i (n, 3, p) ----------------------------
     names: list[str] = []
@@ -335,6 +350,13 @@ def estimate_system(
         WG = G * W[:, :, None]
         Ngg = np.einsum("nkp,nkq->pq", WG, G)
         bg = np.einsum("nkp,nk->p", WG, r)
+    xr = None
+    if exposure_cov is not None:
+        e, n_exp = exposure_index(time_s[sel], group)
+        xr = ExposureRows(e, n_exp, W, exposure_cov.b_m2[sel], r, group, tau, G,
+                          lever_block if sparse else None)
+        dN, db = xr.normal()
+        Ngg, bg = Ngg + dN, bg + db
     diag_full = np.diag(Ngg).copy()
     if q:
         # X_i = [I, tau_i I]; with a diagonal W_i the group sums are weighted moments.
@@ -358,6 +380,8 @@ def estimate_system(
             bn[:, k] = np.bincount(group, W[:, k] * r[:, k], n_groups)
             if drift:
                 bn[:, 3 + k] = np.bincount(group, W[:, k] * r[:, k] * tau, n_groups)
+        if xr is not None:
+            xr.add_nuisance(Nnn, Nng, bn, drift)
         # groups whose drift cannot be estimated (one time) keep a shift only
         if drift:
             bad = (cnt < 2) | (s2 <= 1e-12 * np.maximum(cnt, 1))
@@ -434,7 +458,11 @@ def estimate_system(
     n_par = len(keep) + (int(np.sum(np.bincount(group, minlength=n_groups) > 0)) * q
                          if q else 0)
     dof = n_obs - n_par
-    sigma0 = math.sqrt(float(np.sum(v_res**2 * W)) / dof) if dof > 0 else float("nan")
+    if xr is None:
+        sigma0 = math.sqrt(float(np.sum(v_res**2 * W)) / dof) if dof > 0 else float("nan")
+    else:
+        vwv = max(float(np.sum(v_res**2 * W)) + xr.quadratic(v_res), 0.0)
+        sigma0 = math.sqrt(vwv / dof) if dof > 0 else float("nan")
     if keep:
         cov_k = sigma0**2 * Sk_inv
         cov[np.ix_(keep, keep)] = cov_k

@@ -130,3 +130,201 @@ def _rig_lever_parameters(names: list[str], param: Callable, camera_ids: list[st
                          f"estimated relative to it: they are right if the given "
                          f"{comp} of {', '.join(off)} is")
     return out
+
+
+# ---- the exposure's covariance: the heads share one navigation record ---------------
+
+def exposure_index(time_s: np.ndarray, group: np.ndarray | None) -> tuple[np.ndarray, int]:
+    """The exposure of each image, ``(n,)`` compact indices, and their number.
+
+    Images of equal ``time_s`` (one navigation record; as :mod:`.rig_check`'s common
+    exposures) in the same shift ``group`` are one exposure; an image without a finite
+    time, or without a partner, is its own.
+    """
+    n = time_s.shape[0]
+    g = np.zeros(n, np.intp) if group is None else np.asarray(group, np.intp)
+    ok = np.isfinite(time_s)
+    _, t_idx = np.unique(np.where(ok, time_s, 0.0), return_inverse=True)
+    key = np.where(ok, t_idx.astype(np.int64) * (int(g.max(initial=0)) + 1) + g,
+                   -1 - np.arange(n, dtype=np.int64))
+    _, e = np.unique(key, return_inverse=True)
+    e = e.reshape(-1)
+    return e, int(e.max(initial=-1)) + 1
+
+
+class ExposureCovariance:
+    """``Cov`` of one exposure's residuals, per component: ``a I + b 1 1^T``.
+
+    ``a_m2`` ``(3,)``: the per-head (AT) variance of dE, dN, dU; ``b_m2`` ``(N, 3)``: the
+    common (navigation) variance of each image's exposure (the exposure takes the mean
+    of its images'), over all images like the estimate's other per-image inputs.
+    """
+
+    def __init__(self, a_m2: np.ndarray, b_m2: np.ndarray, how: str) -> None:
+        self.a_m2, self.b_m2, self.how = np.asarray(a_m2, float), np.asarray(b_m2, float), how
+
+
+class ExposureRows:
+    """The correction of the normal equations for the exposures' common error.
+
+    With ``w_i`` the images' (diagonal) weights, the inverse of ``diag(1/w) + b 1 1^T``
+    (Sherman-Morrison) is ``diag(w) - gamma w w^T``, ``gamma = b / (1 + b sum w)``, so
+    ``X^T Cov^-1 Y`` is today's diagonal sum minus ``gamma S^2 xbar ybar^T`` per exposure,
+    ``S = sum w`` and ``xbar``, ``ybar`` the exposure's weighted means of the rows: one
+    pseudo-observation per exposure and component, of weight ``-gamma S^2``, whose
+    design row is the exposure's mean row (the shift's column stays the unit one, the
+    drift's the exposure's time). Whole-array sums over the exposures (``bincount``).
+    """
+
+    def __init__(self, e: np.ndarray, n_exp: int, W: np.ndarray, b_m2: np.ndarray,
+                 r: np.ndarray, group: np.ndarray | None, tau: np.ndarray,
+                 G: np.ndarray, lever_block: RigColumns | None) -> None:
+        self.e, self.n_exp = e, n_exp
+        cnt = np.bincount(e, minlength=n_exp).astype(float)
+        S = np.stack([np.bincount(e, W[:, k], n_exp) for k in range(3)], axis=1)
+        b = np.stack([np.bincount(e, b_m2[:, k], n_exp) for k in range(3)], axis=1) / cnt[:, None]
+        self.S = S
+        self.Wp = -(b / (1.0 + b * S)) * S**2
+        self.W = W
+        self.rp = self.mean(r)
+        p = G.shape[2] if lever_block is None else 3 * lever_block.n_heads
+        Gp = np.zeros((n_exp, 3, p))
+        if lever_block is None:
+            for k in range(3):
+                for j in range(p):
+                    Gp[:, k, j] = np.bincount(e, W[:, k] * G[:, k, j], n_exp)
+        else:
+            H = lever_block.n_heads
+            idx = e * H + lever_block.slot
+            for k in range(3):
+                for j in range(3):
+                    s = np.bincount(idx, W[:, k] * lever_block.R[:, k, j], n_exp * H)
+                    Gp[:, k, j::3] = s.reshape(n_exp, H)
+        self.Gp = Gp / S[:, :, None]
+        first = np.full(n_exp, -1, np.intp)
+        first[e[::-1]] = np.arange(e.size)[::-1]
+        self.group = np.zeros(n_exp, np.intp) if group is None else group[first]
+        self.tau = np.bincount(e, tau, n_exp) / cnt
+
+    def mean(self, x: np.ndarray) -> np.ndarray:
+        """The exposures' weighted means of ``(n, 3)`` per-component values."""
+        return np.stack([np.bincount(self.e, self.W[:, k] * x[:, k], self.n_exp)
+                         for k in range(3)], axis=1) / self.S
+
+    def normal(self) -> tuple[np.ndarray, np.ndarray]:
+        """The corrections of ``G^T W G`` and ``G^T W r``."""
+        WG = self.Gp * self.Wp[:, :, None]
+        return (np.einsum("ekp,ekq->pq", WG, self.Gp), np.einsum("ekp,ek->p", WG, self.rp))
+
+    def add_nuisance(self, Nnn: np.ndarray, Nng: np.ndarray, bn: np.ndarray,
+                     drift: bool) -> None:
+        """Adds the corrections of the per-group blocks in place."""
+        g, n_groups, Wp, tau = self.group, Nnn.shape[0], self.Wp, self.tau
+        for k in range(3):
+            Nnn[:, k, k] += np.bincount(g, Wp[:, k], n_groups)
+            bn[:, k] += np.bincount(g, Wp[:, k] * self.rp[:, k], n_groups)
+            if drift:
+                Nnn[:, k, 3 + k] += np.bincount(g, Wp[:, k] * tau, n_groups)
+                Nnn[:, 3 + k, k] += np.bincount(g, Wp[:, k] * tau, n_groups)
+                Nnn[:, 3 + k, 3 + k] += np.bincount(g, Wp[:, k] * tau * tau, n_groups)
+                bn[:, 3 + k] += np.bincount(g, Wp[:, k] * self.rp[:, k] * tau, n_groups)
+            for j in range(Nng.shape[2]):
+                a = Wp[:, k] * self.Gp[:, k, j]
+                Nng[:, k, j] += np.bincount(g, a, n_groups)
+                if drift:
+                    Nng[:, 3 + k, j] += np.bincount(g, a * tau, n_groups)
+
+    def quadratic(self, v: np.ndarray) -> float:
+        """The correction of ``v^T W v`` for the residuals ``v`` ``(n, 3)``."""
+        return float(np.sum(self.Wp * self.mean(v) ** 2))
+
+
+#: the rig's joint estimate: re-weightings with the fitted exposure covariance after
+#: the first (independent) solution
+N_REWEIGHT = 2
+
+
+def variance_components(v_all: np.ndarray, time_s: np.ndarray, group: np.ndarray | None,
+                        n_lever: int, n_shift: int, b_known: np.ndarray | None
+                        ) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """``a`` ``(3,)`` and ``b`` ``(N, 3)`` of :class:`ExposureCovariance` from residuals.
+
+    ``v_all`` ``(N, 3)``: residuals after the fit (NaN: not used). ``a``: the scatter of
+    the images about their exposure's mean, ``sum (v - vbar)^2 / (n - E - n_lever / 3)``
+    (``E`` exposures; the lever arms are fitted from those differences); ``b``: the
+    exposure means' scatter minus the per-head part, ``(sum vbar^2 - a sum 1/n_e) /
+    (E - n_shift)`` (``E[vbar^2] = b + a / n_e``), at least zero; or ``b_known``
+    (the navigation's own variances) when given. None without an exposure of two
+    images or more (nothing to separate). Also returns the number of such exposures.
+    """
+    rows = np.flatnonzero(np.all(np.isfinite(v_all), axis=1))
+    v = v_all[rows]
+    e, n_exp = exposure_index(time_s[rows], None if group is None else group[rows])
+    cnt = np.bincount(e, minlength=n_exp).astype(float)
+    n_multi = int(np.count_nonzero(cnt > 1))
+    dof_w = rows.size - n_exp - n_lever / 3.0
+    if n_multi == 0 or dof_w < 1.0:
+        return None
+    vbar = np.stack([np.bincount(e, v[:, k], n_exp) for k in range(3)], axis=1) / cnt[:, None]
+    a = np.sum((v - vbar[e]) ** 2, axis=0) / dof_w
+    if b_known is not None:
+        b = np.asarray(b_known, float)
+    else:
+        dof_b = max(n_exp - n_shift, 1)
+        b = np.maximum((np.sum(vbar**2, axis=0) - a * np.sum(1.0 / cnt)) / dof_b, 0.0)
+        b = np.broadcast_to(b, v_all.shape)
+    scale = np.nanmax(np.vstack([a, b[rows]]), axis=0)
+    a = np.maximum(a, np.maximum(1e-8 * scale, 1e-12))  # AT noise (nearly) nil
+    return a, b, n_multi
+
+
+def estimate_rig_system(residual_m: np.ndarray, R_b_enu: np.ndarray, time_s: np.ndarray,
+                        used: np.ndarray, strip_index: np.ndarray, strip_ids: list[str],
+                        block_index: np.ndarray, block_ids: list[str],
+                        height_above_ground_m: np.ndarray | None,
+                        component_sigma_m: np.ndarray, settings, **kw):
+    """:func:`.system.estimate_system` of a rig, weighted with the exposures' covariance.
+
+    Solved first with independent images (the diagonal weights), then
+    :data:`N_REWEIGHT` times with :class:`ExposureCovariance` fitted by
+    :func:`variance_components` to the last solution's residuals (``b`` from
+    ``nav_sigma_enu_m`` when given). Without an exposure of two heads the first
+    solution is returned. A note gives the fitted components.
+    """
+    from .system import _groups, estimate_system
+    from .time_delay import nav_weights
+
+    args = (residual_m, R_b_enu, time_s, used, strip_index, strip_ids, block_index, block_ids,
+            height_above_ground_m, component_sigma_m, settings)
+    res = estimate_system(*args, **kw)
+    group, _ = _groups(settings.shift, strip_index, block_index, strip_ids, block_ids)
+    nav = kw.get("nav_sigma_enu_m")
+    b_known = None
+    if nav is not None:
+        sel = np.flatnonzero(used)
+        sigma_m = np.asarray(component_sigma_m, float)
+        w, _ = nav_weights(nav[sel], np.where(np.isfinite(sigma_m), sigma_m, 1.0))
+        b_known = np.full(residual_m.shape, np.nan)
+        b_known[sel] = 1.0 / w
+    how = "exposure covariance (" + ("navigation sigmas" if nav is not None else
+                                     "fitted variance components") + ")"
+    for _ in range(N_REWEIGHT):
+        n_lever = sum(p.determinable for ps in res.camera_lever_arm for p in ps)
+        n_shift = len(res.shifts) * (2 if settings.shift == "strip-drift" else 1)
+        comps = variance_components(res.residual_after_m, time_s, group, n_lever, n_shift,
+                                    b_known)
+        if comps is None:
+            return res
+        a, b, n_multi = comps
+        res = estimate_system(*args, exposure_cov=ExposureCovariance(a, b, how), **kw)
+    if not N_REWEIGHT:
+        return res
+    b_rms = np.sqrt(np.nanmean(b[np.all(np.isfinite(b), axis=1)], axis=0))
+    res.notes.append(
+        "the heads' images of an exposure share its navigation record: dE, dN, dU weighted "
+        "with the exposure's covariance a I + b 1 1^T (per head sqrt(a) "
+        f"{', '.join(f'{x:.4f}' for x in np.sqrt(a))} m, common sqrt(b) "
+        f"{', '.join(f'{x:.4f}' for x in b_rms)} m"
+        + (" from the navigation's sigmas" if nav is not None else "")
+        + f"; {n_multi} exposures of two heads or more)")
+    return res
