@@ -8,6 +8,33 @@ of the heads' columns is the shift's, so a shift per strip leaves the heads'
 separable from a height shift. The estimate then drops that component for the
 reference head (fixed at its given value) and the other heads are determined
 relative to it: :func:`_rig_lever_parameters` says so in a note.
+
+The heads' images of one exposure share ONE navigation record (one GNSS/IMU
+position): their residuals ``PC_nav - PC_AT`` have the navigation error in common,
+the AT error per head. Per component, the ``n_g`` images of exposure ``g`` have::
+
+    Cov = a I + b_g 1 1^T,   Cov^-1 = (1/a) (I - b_g / (a + n_g b_g) 1 1^T)
+
+(``a``: the per-head AT variance; ``b_g``: the common navigation variance), images of
+different exposures independent. An exposure (:func:`exposure_index`) is the images
+of EQUAL ``time_s`` (the rig check's common exposures,
+:func:`.rig_check.paired_cross_covariance`) in one shift group; an image without a
+partner (or without a time) is its own. The normal equations are today's diagonal
+sums plus one pseudo-observation per exposure and component (:class:`ExposureRows`,
+Sherman-Morrison: weight ``-gamma S^2``, the exposure's weighted mean row), so the
+shifts and drifts are still eliminated group by group and nothing loops over images.
+The variance components (:func:`variance_components`, a moment / ANOVA estimator):
+``a`` from the images' scatter about their exposure's mean (the lever arms, fitted
+from those differences, take their degrees of freedom), ``b`` from the exposure
+means' scatter (``E[vbar^2] = b + a / n_g``, less the shifts' degrees of freedom,
+at least zero), or ``b_g`` the navigation's own variances (``nav_sigma_enu_m``, NaN
+filled as :func:`.time_delay.nav_weights` does) when given. :func:`estimate_rig_system`
+solves with independent images, then :data:`N_REWEIGHT` times with the components
+fitted to the last solution's residuals; the covariance is scaled by the a-posteriori
+``sigma0^2`` as for one camera (close to 1 with fitted components). Treating the
+images as independent made the shifts' sigmas about 1.7 times too small and the
+lever-arm corrections' about 2.2 times too large (``tests/test_rig_shared_nav.py``).
+A one-camera project never comes here (``exposure_cov`` None: today's code path).
 """
 
 from __future__ import annotations
