@@ -50,7 +50,6 @@ from .system_rig import (
     RigColumns,
     _prefer_reference,
     _rig_lever_parameters,
-    exposure_index,
 )
 from .time_delay import TIME_DELAY_MODES, TimeDelay, TimeDelayResult, dt_reason, nav_weights
 
@@ -352,8 +351,8 @@ def estimate_system(
         bg = np.einsum("nkp,nk->p", WG, r)
     xr = None
     if exposure_cov is not None:
-        e, n_exp = exposure_index(time_s[sel], group)
-        xr = ExposureRows(e, n_exp, W, exposure_cov.b_m2[sel], r, group, tau, G,
+        xr = ExposureRows(*exposure_cov.exposures(time_s, sel, group), W,
+                          exposure_cov.b_m2[sel], r, group, tau, G,
                           lever_block if sparse else None)
         dN, db = xr.normal()
         Ngg, bg = Ngg + dN, bg + db

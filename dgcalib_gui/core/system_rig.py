@@ -29,8 +29,9 @@ from those differences, take their degrees of freedom), ``b`` from the exposure
 means' scatter (``E[vbar^2] = b + a / n_g``, less the shifts' degrees of freedom,
 at least zero), or ``b_g`` the navigation's own variances (``nav_sigma_enu_m``, NaN
 filled as :func:`.time_delay.nav_weights` does) when given. :func:`estimate_rig_system`
-solves with independent images, then :data:`N_REWEIGHT` times with the components
-fitted to the last solution's residuals; the covariance is scaled by the a-posteriori
+solves with independent images, then with the components fitted to the last
+solution's residuals until they settle (:data:`REWEIGHT_TOL`, at most
+:data:`N_REWEIGHT` times; once or twice in practice); the covariance is scaled by the a-posteriori
 ``sigma0^2`` as for one camera (close to 1 with fitted components). Treating the
 images as independent made the shifts' sigmas about 1.7 times too small and the
 lever-arm corrections' about 2.2 times too large (``tests/test_rig_shared_nav.py``).
@@ -179,6 +180,14 @@ def exposure_index(time_s: np.ndarray, group: np.ndarray | None) -> tuple[np.nda
     return e, int(e.max(initial=-1)) + 1
 
 
+def compact(index: np.ndarray) -> tuple[np.ndarray, int]:
+    """Non-negative labels renumbered ``0 .. m - 1`` in their order, and ``m``."""
+    present = np.zeros(int(index.max(initial=-1)) + 1, bool)
+    present[index] = True
+    label = np.cumsum(present) - 1
+    return label[index], int(present.sum())
+
+
 class ExposureCovariance:
     """``Cov`` of one exposure's residuals, per component: ``a I + b 1 1^T``.
 
@@ -187,8 +196,19 @@ class ExposureCovariance:
     of its images'), over all images like the estimate's other per-image inputs.
     """
 
-    def __init__(self, a_m2: np.ndarray, b_m2: np.ndarray, how: str) -> None:
+    def __init__(self, a_m2: np.ndarray, b_m2: np.ndarray, how: str,
+                 exposure: np.ndarray | None = None) -> None:
         self.a_m2, self.b_m2, self.how = np.asarray(a_m2, float), np.asarray(b_m2, float), how
+        #: ``(N,)`` each image's exposure (:func:`exposure_index` of the used images, -1
+        #: elsewhere) when known; else found from ``time_s`` and the shift groups
+        self.exposure = exposure
+
+    def exposures(self, time_s: np.ndarray, sel: np.ndarray,
+                  group: np.ndarray | None) -> tuple[np.ndarray, int]:
+        """The compact exposure index of the images ``sel`` and the number of exposures."""
+        if self.exposure is None:
+            return exposure_index(time_s[sel], group)
+        return compact(self.exposure[sel])
 
 
 class ExposureRows:
@@ -266,17 +286,21 @@ class ExposureRows:
         return float(np.sum(self.Wp * self.mean(v) ** 2))
 
 
-#: the rig's joint estimate: re-weightings with the fitted exposure covariance after
-#: the first (independent) solution
-N_REWEIGHT = 2
+#: the rig's joint estimate: at most this many re-weightings with the fitted exposure
+#: covariance after the first (independent) solution; they stop when the components
+#: change by less than :data:`REWEIGHT_TOL` (relative, in variance): usually after one
+#: or two (more when the first moved them a lot, e.g. AT noise nil)
+N_REWEIGHT = 4
+REWEIGHT_TOL = 0.05
 
 
-def variance_components(v_all: np.ndarray, time_s: np.ndarray, group: np.ndarray | None,
-                        n_lever: int, n_shift: int, b_known: np.ndarray | None
+def variance_components(v_all: np.ndarray, exposure: np.ndarray, n_lever: int, n_shift: int,
+                        b_known: np.ndarray | None
                         ) -> tuple[np.ndarray, np.ndarray, int] | None:
     """``a`` ``(3,)`` and ``b`` ``(N, 3)`` of :class:`ExposureCovariance` from residuals.
 
-    ``v_all`` ``(N, 3)``: residuals after the fit (NaN: not used). ``a``: the scatter of
+    ``v_all`` ``(N, 3)``: residuals after the fit (NaN: not used); ``exposure`` ``(N,)``
+    each image's exposure (at least for the used ones). ``a``: the scatter of
     the images about their exposure's mean, ``sum (v - vbar)^2 / (n - E - n_lever / 3)``
     (``E`` exposures; the lever arms are fitted from those differences); ``b``: the
     exposure means' scatter minus the per-head part, ``(sum vbar^2 - a sum 1/n_e) /
@@ -286,7 +310,7 @@ def variance_components(v_all: np.ndarray, time_s: np.ndarray, group: np.ndarray
     """
     rows = np.flatnonzero(np.all(np.isfinite(v_all), axis=1))
     v = v_all[rows]
-    e, n_exp = exposure_index(time_s[rows], None if group is None else group[rows])
+    e, n_exp = compact(exposure[rows])
     cnt = np.bincount(e, minlength=n_exp).astype(float)
     n_multi = int(np.count_nonzero(cnt > 1))
     dof_w = rows.size - n_exp - n_lever / 3.0
@@ -312,9 +336,10 @@ def estimate_rig_system(residual_m: np.ndarray, R_b_enu: np.ndarray, time_s: np.
                         component_sigma_m: np.ndarray, settings, **kw):
     """:func:`.system.estimate_system` of a rig, weighted with the exposures' covariance.
 
-    Solved first with independent images (the diagonal weights), then
-    :data:`N_REWEIGHT` times with :class:`ExposureCovariance` fitted by
-    :func:`variance_components` to the last solution's residuals (``b`` from
+    Solved first with independent images (the diagonal weights), then with
+    :class:`ExposureCovariance` fitted by :func:`variance_components` to the last
+    solution's residuals until they change by less than :data:`REWEIGHT_TOL` (at most
+    :data:`N_REWEIGHT` times; ``b`` from
     ``nav_sigma_enu_m`` when given). Without an exposure of two heads the first
     solution is returned. A note gives the fitted components.
     """
@@ -335,16 +360,26 @@ def estimate_rig_system(residual_m: np.ndarray, R_b_enu: np.ndarray, time_s: np.
         b_known[sel] = 1.0 / w
     how = "exposure covariance (" + ("navigation sigmas" if nav is not None else
                                      "fitted variance components") + ")"
+    used_rows = np.flatnonzero(used)
+    exposure = np.full(used.shape[0], -1, np.intp)
+    exposure[used_rows] = exposure_index(time_s[used_rows],
+                                         None if group is None else group[used_rows])[0]
+    used_ab = None  # the components of ``res``'s weights
     for _ in range(N_REWEIGHT):
         n_lever = sum(p.determinable for ps in res.camera_lever_arm for p in ps)
         n_shift = len(res.shifts) * (2 if settings.shift == "strip-drift" else 1)
-        comps = variance_components(res.residual_after_m, time_s, group, n_lever, n_shift,
-                                    b_known)
+        comps = variance_components(res.residual_after_m, exposure, n_lever, n_shift, b_known)
         if comps is None:
             return res
         a, b, n_multi = comps
-        res = estimate_system(*args, exposure_cov=ExposureCovariance(a, b, how), **kw)
-    if not N_REWEIGHT:
+        now = np.concatenate([a, np.mean(b[used_rows], axis=0)])
+        if used_ab is not None and np.all(np.abs(now - used_ab[3]) <= REWEIGHT_TOL * used_ab[3]):
+            a, b = used_ab[:2]
+            break  # settled: ``res`` is weighted with these within the tolerance
+        res = estimate_system(*args, exposure_cov=ExposureCovariance(a, b, how, exposure),
+                              **kw)
+        used_ab = (a, b, n_multi, now)
+    if used_ab is None:
         return res
     b_rms = np.sqrt(np.nanmean(b[np.all(np.isfinite(b), axis=1)], axis=0))
     res.notes.append(
