@@ -44,13 +44,7 @@ import numpy as np
 from .rotations import wrap_rad
 from .stats import chi2_critical, chi2_sf
 from .system_drift import ALPHA, DriftEstimate, boresight_drift
-from .system_rig import (
-    ExposureCovariance,
-    ExposureRows,
-    RigColumns,
-    _prefer_reference,
-    _rig_lever_parameters,
-)
+from .system_rig import ExposureCovariance, RigColumns, _prefer_reference, _rig_lever_parameters
 from .time_delay import TIME_DELAY_MODES, TimeDelay, TimeDelayResult, dt_reason, nav_weights
 
 __all__ = ["ALPHA", "TIME_DELAY_MODES", "DriftEstimate", "TimeDelay", "TimeDelayResult",
@@ -224,9 +218,7 @@ def estimate_system(
     camera_ids : list of str, optional
     reference_camera : int
     exposure_cov : ExposureCovariance, optional
-        A rig: the images of one exposure (equal ``time_s``, one shift group) share the
-        navigation error: each component weighted by the inverse of ``a I + b 1 1^T``
-        over the exposure (:mod:`.system_rig`) instead of the diagonal weights.
+        A rig: each exposure's images weighted with ``(a I + b 1 1^T)^-1`` (:mod:`.system_rig`).
 
     Notes
     -----
@@ -349,13 +341,10 @@ def estimate_system(
         WG = G * W[:, :, None]
         Ngg = np.einsum("nkp,nkq->pq", WG, G)
         bg = np.einsum("nkp,nk->p", WG, r)
-    xr = None
-    if exposure_cov is not None:
-        xr = ExposureRows(*exposure_cov.exposures(time_s, sel, group), W,
-                          exposure_cov.b_m2[sel], r, group, tau, G,
-                          lever_block if sparse else None)
-        dN, db = xr.normal()
-        Ngg, bg = Ngg + dN, bg + db
+    xr = None if exposure_cov is None else \
+        exposure_cov.rows(time_s, sel, group, W, r, tau, G, lever_block if sparse else None)
+    if xr is not None:
+        Ngg, bg = xr.add_normal(Ngg, bg)
     diag_full = np.diag(Ngg).copy()
     if q:
         # X_i = [I, tau_i I]; with a diagonal W_i the group sums are weighted moments.
@@ -457,11 +446,9 @@ def estimate_system(
     n_par = len(keep) + (int(np.sum(np.bincount(group, minlength=n_groups) > 0)) * q
                          if q else 0)
     dof = n_obs - n_par
-    if xr is None:
-        sigma0 = math.sqrt(float(np.sum(v_res**2 * W)) / dof) if dof > 0 else float("nan")
-    else:
-        vwv = max(float(np.sum(v_res**2 * W)) + xr.quadratic(v_res), 0.0)
-        sigma0 = math.sqrt(vwv / dof) if dof > 0 else float("nan")
+    vwv = float(np.sum(v_res**2 * W))
+    vwv = vwv if xr is None else max(vwv + xr.quadratic(v_res), 0.0)
+    sigma0 = math.sqrt(vwv / dof) if dof > 0 else float("nan")
     if keep:
         cov_k = sigma0**2 * Sk_inv
         cov[np.ix_(keep, keep)] = cov_k

@@ -210,6 +210,13 @@ class ExposureCovariance:
             return exposure_index(time_s[sel], group)
         return compact(self.exposure[sel])
 
+    def rows(self, time_s: np.ndarray, sel: np.ndarray, group: np.ndarray | None,
+             W: np.ndarray, r: np.ndarray, tau: np.ndarray, G: np.ndarray,
+             lever_block: RigColumns | None) -> ExposureRows:
+        """The :class:`ExposureRows` of the used images ``sel``."""
+        return ExposureRows(*self.exposures(time_s, sel, group), W, self.b_m2[sel], r, group,
+                            tau, G, lever_block)
+
 
 class ExposureRows:
     """The correction of the normal equations for the exposures' common error.
@@ -258,10 +265,11 @@ class ExposureRows:
         return np.stack([np.bincount(self.e, self.W[:, k] * x[:, k], self.n_exp)
                          for k in range(3)], axis=1) / self.S
 
-    def normal(self) -> tuple[np.ndarray, np.ndarray]:
-        """The corrections of ``G^T W G`` and ``G^T W r``."""
+    def add_normal(self, Ngg: np.ndarray, bg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``G^T W G`` and ``G^T W r`` with the exposures' corrections."""
         WG = self.Gp * self.Wp[:, :, None]
-        return (np.einsum("ekp,ekq->pq", WG, self.Gp), np.einsum("ekp,ek->p", WG, self.rp))
+        return (Ngg + np.einsum("ekp,ekq->pq", WG, self.Gp),
+                bg + np.einsum("ekp,ek->p", WG, self.rp))
 
     def add_nuisance(self, Nnn: np.ndarray, Nng: np.ndarray, bn: np.ndarray,
                      drift: bool) -> None:
