@@ -48,9 +48,11 @@ def lever_errors(sim, res):
             for j, p in enumerate(ps) if p.determinable]
 
 
-def test_normal_equations_equal_a_dense_generalised_least_squares():
-    """Lever arms per head, shift and drift per strip, through the exposure rows, against
-    ``(X^T C^-1 X)^-1 X^T C^-1 y`` with the full block-diagonal covariance."""
+@pytest.mark.parametrize("delay", [False, True])
+def test_normal_equations_equal_a_dense_generalised_least_squares(delay):
+    """Lever arms per head, shift and drift per strip (and a time delay: the dense
+    design), through the exposure rows, against ``(X^T C^-1 X)^-1 X^T C^-1 y`` with the
+    full block-diagonal covariance."""
     rng = np.random.default_rng(4)
     n_heads, n_strips, per = 3, 3, 5
     exp_t = np.arange(n_strips * per, dtype=float) * 10.0
@@ -70,19 +72,24 @@ def test_normal_equations_equal_a_dense_generalised_least_squares():
     assert n_exp == n_strips * per
     b_e = np.stack([np.bincount(e, b[:, k]) / np.bincount(e) for k in range(3)], axis=1)[e]
     ids = [f"c{k}" for k in range(n_heads)]
+    vel = rng.normal(0, 50, (n, 3))
     res = estimate_system(y, R, t, np.ones(n, bool), strip, ["s0", "s1", "s2"],
                           np.zeros(n, np.intp), ["b"], None, np.sqrt(a),
-                          SystemSettings(shift="strip-drift", lever_arm=True, dc=False),
+                          SystemSettings(shift="strip-drift", lever_arm=True, dc=False,
+                                         time_delay="one" if delay else "off"),
+                          velocity_enu_m_s=vel if delay else None,
                           camera_index=cam, camera_ids=ids,
                           exposure_cov=ExposureCovariance(a, b, "test"))
     # the dense reference: rows (image, component), columns lever arms then shift+drift
     tau = (t - np.array([t[strip == s].mean() for s in range(n_strips)])[strip]) / 3600
-    X = np.zeros((n, 3, 3 * n_heads + 6 * n_strips))
+    X = np.zeros((n, 3, 3 * n_heads + 6 * n_strips + delay))
     for i in range(n):
         X[i, :, 3 * cam[i]:3 * cam[i] + 3] = R[i]
         X[i, :, 3 * n_heads + 6 * strip[i]:3 * n_heads + 6 * strip[i] + 3] = np.eye(3)
         X[i, :, 3 * n_heads + 6 * strip[i] + 3:3 * n_heads + 6 * strip[i] + 6] = \
             np.eye(3) * tau[i]
+    if delay:
+        X[:, :, -1] = -vel
     C = np.zeros((n, 3, n, 3))
     for k in range(3):
         C[:, k, :, k] = (e[:, None] == e[None, :]) * b_e[:, k][:, None]
@@ -101,6 +108,10 @@ def test_normal_equations_equal_a_dense_generalised_least_squares():
     np.testing.assert_allclose([p.value for p in got], x[:3 * n_heads], rtol=0, atol=1e-10)
     np.testing.assert_allclose([p.sigma for p in got], sig[:3 * n_heads], rtol=1e-8)
     assert len(res.shifts) == n_strips
+    if delay:
+        dt = res.time_delay.delays[0]
+        assert dt.value_s == pytest.approx(x[-1], abs=1e-12)
+        assert dt.sigma_s == pytest.approx(sig[-1], rel=1e-8)
     for s, sh in enumerate(res.shifts):
         c0 = 3 * n_heads + 6 * s
         np.testing.assert_allclose(sh.value_m, x[c0:c0 + 3], rtol=0, atol=1e-10)

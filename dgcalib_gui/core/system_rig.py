@@ -29,9 +29,10 @@ from those differences, take their degrees of freedom), ``b`` from the exposure
 means' scatter (``E[vbar^2] = b + a / n_g``, less the shifts' degrees of freedom,
 at least zero), or ``b_g`` the navigation's own variances (``nav_sigma_enu_m``, NaN
 filled as :func:`.time_delay.nav_weights` does) when given. :func:`estimate_rig_system`
-solves with independent images, then with the components fitted to the last
-solution's residuals until they settle (:data:`REWEIGHT_TOL`, at most
-:data:`N_REWEIGHT` times; once or twice in practice); the covariance is scaled by the a-posteriori
+starts from the residuals less each head's mean per strip, solves, refits the
+components to the solution's residuals and solves again until they settle
+(:data:`REWEIGHT_TOL`, at most :data:`N_REWEIGHT` solutions; one or two in practice);
+the covariance is scaled by the a-posteriori
 ``sigma0^2`` as for one camera (close to 1 with fitted components). Treating the
 images as independent made the shifts' sigmas about 1.7 times too small and the
 lever-arm corrections' about 2.2 times too large (``tests/test_rig_shared_nav.py``).
@@ -191,9 +192,9 @@ def compact(index: np.ndarray) -> tuple[np.ndarray, int]:
 class ExposureCovariance:
     """``Cov`` of one exposure's residuals, per component: ``a I + b 1 1^T``.
 
-    ``a_m2`` ``(3,)``: the per-head (AT) variance of dE, dN, dU; ``b_m2`` ``(N, 3)``: the
-    common (navigation) variance of each image's exposure (the exposure takes the mean
-    of its images'), over all images like the estimate's other per-image inputs.
+    ``a_m2`` ``(3,)``: the per-head (AT) variance of dE, dN, dU; ``b_m2`` ``(3,)`` the
+    common (navigation) variance, or ``(N, 3)`` per image over all images like the
+    estimate's other per-image inputs (the exposure takes the mean of its images').
     """
 
     def __init__(self, a_m2: np.ndarray, b_m2: np.ndarray, how: str,
@@ -214,8 +215,10 @@ class ExposureCovariance:
              W: np.ndarray, r: np.ndarray, tau: np.ndarray, G: np.ndarray,
              lever_block: RigColumns | None) -> ExposureRows:
         """The :class:`ExposureRows` of the used images ``sel``."""
-        return ExposureRows(*self.exposures(time_s, sel, group), W, self.b_m2[sel], r, group,
-                            tau, G, lever_block)
+        b = np.broadcast_to(self.b_m2, (sel.size, 3)) if self.b_m2.ndim == 1 else \
+            self.b_m2[sel]
+        return ExposureRows(*self.exposures(time_s, sel, group), W, b, r, group, tau, G,
+                            lever_block)
 
 
 class ExposureRows:
@@ -235,8 +238,12 @@ class ExposureRows:
                  G: np.ndarray, lever_block: RigColumns | None) -> None:
         self.e, self.n_exp = e, n_exp
         cnt = np.bincount(e, minlength=n_exp).astype(float)
-        S = np.stack([np.bincount(e, W[:, k], n_exp) for k in range(3)], axis=1)
-        b = np.stack([np.bincount(e, b_m2[:, k], n_exp) for k in range(3)], axis=1) / cnt[:, None]
+        def total(x: np.ndarray) -> np.ndarray:  # per exposure; a broadcast x: times cnt
+            if x.strides[0] == 0:
+                return cnt[:, None] * x[0]
+            return np.stack([np.bincount(e, x[:, k], n_exp) for k in range(3)], axis=1)
+        S = total(W)
+        b = total(b_m2) / cnt[:, None]
         self.S = S
         self.Wp = -(b / (1.0 + b * S)) * S**2
         self.W = W
@@ -267,9 +274,9 @@ class ExposureRows:
 
     def add_normal(self, Ngg: np.ndarray, bg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``G^T W G`` and ``G^T W r`` with the exposures' corrections."""
-        WG = self.Gp * self.Wp[:, :, None]
-        return (Ngg + np.einsum("ekp,ekq->pq", WG, self.Gp),
-                bg + np.einsum("ekp,ek->p", WG, self.rp))
+        p = self.Gp.shape[2]
+        WG = (self.Gp * self.Wp[:, :, None]).reshape(-1, p)
+        return Ngg + WG.T @ self.Gp.reshape(-1, p), bg + WG.T @ self.rp.reshape(-1)
 
     def add_nuisance(self, Nnn: np.ndarray, Nng: np.ndarray, bn: np.ndarray,
                      drift: bool) -> None:
@@ -283,21 +290,27 @@ class ExposureRows:
                 Nnn[:, 3 + k, k] += np.bincount(g, Wp[:, k] * tau, n_groups)
                 Nnn[:, 3 + k, 3 + k] += np.bincount(g, Wp[:, k] * tau * tau, n_groups)
                 bn[:, 3 + k] += np.bincount(g, Wp[:, k] * self.rp[:, k] * tau, n_groups)
-            for j in range(Nng.shape[2]):
-                a = Wp[:, k] * self.Gp[:, k, j]
-                Nng[:, k, j] += np.bincount(g, a, n_groups)
-                if drift:
-                    Nng[:, 3 + k, j] += np.bincount(g, a * tau, n_groups)
+        if not Nng.shape[2]:
+            return
+        # Nng: the exposures' rows summed per group (sorted once, np.add.reduceat)
+        order = np.argsort(g, kind="stable")
+        gs = g[order]
+        starts = np.flatnonzero(np.r_[True, gs[1:] != gs[:-1]])
+        a = (Wp[:, :, None] * self.Gp)[order]                      # (E, 3, p)
+        Nng[gs[starts], :3, :] += np.add.reduceat(a, starts, axis=0)
+        if drift:
+            Nng[gs[starts], 3:, :] += np.add.reduceat(a * tau[order][:, None, None], starts,
+                                                      axis=0)
 
     def quadratic(self, v: np.ndarray) -> float:
         """The correction of ``v^T W v`` for the residuals ``v`` ``(n, 3)``."""
         return float(np.sum(self.Wp * self.mean(v) ** 2))
 
 
-#: the rig's joint estimate: at most this many re-weightings with the fitted exposure
-#: covariance after the first (independent) solution; they stop when the components
-#: change by less than :data:`REWEIGHT_TOL` (relative, in variance): usually after one
-#: or two (more when the first moved them a lot, e.g. AT noise nil)
+#: the rig's joint estimate: at most this many solutions with the fitted exposure
+#: covariance; they stop when the components refitted to the residuals change by less
+#: than :data:`REWEIGHT_TOL` (relative, in variance): usually after one or two (more
+#: when the start was far, e.g. AT noise nil); 0: independent images (as before)
 N_REWEIGHT = 4
 REWEIGHT_TOL = 0.05
 
@@ -331,9 +344,8 @@ def variance_components(v_all: np.ndarray, exposure: np.ndarray, n_lever: int, n
     else:
         dof_b = max(n_exp - n_shift, 1)
         b = np.maximum((np.sum(vbar**2, axis=0) - a * np.sum(1.0 / cnt)) / dof_b, 0.0)
-        b = np.broadcast_to(b, v_all.shape)
-    scale = np.nanmax(np.vstack([a, b[rows]]), axis=0)
-    a = np.maximum(a, np.maximum(1e-8 * scale, 1e-12))  # AT noise (nearly) nil
+    b_max = b if b_known is None else np.nanmax(b[rows], axis=0)
+    a = np.maximum(a, np.maximum(1e-8 * np.maximum(a, b_max), 1e-12))  # AT noise (nearly) nil
     return a, b, n_multi
 
 
@@ -344,52 +356,64 @@ def estimate_rig_system(residual_m: np.ndarray, R_b_enu: np.ndarray, time_s: np.
                         component_sigma_m: np.ndarray, settings, **kw):
     """:func:`.system.estimate_system` of a rig, weighted with the exposures' covariance.
 
-    Solved first with independent images (the diagonal weights), then with
-    :class:`ExposureCovariance` fitted by :func:`variance_components` to the last
-    solution's residuals until they change by less than :data:`REWEIGHT_TOL` (at most
-    :data:`N_REWEIGHT` times; ``b`` from
-    ``nav_sigma_enu_m`` when given). Without an exposure of two heads the first
-    solution is returned. A note gives the fitted components.
+    The first components come from the residuals less each head's mean per strip (a
+    head's lever-arm term and the strip's shift are constant within a strip); then the
+    system is solved with :class:`ExposureCovariance` and the components refitted by
+    :func:`variance_components` to its residuals, until they change by less than
+    :data:`REWEIGHT_TOL` (at most :data:`N_REWEIGHT` solutions); ``b`` from
+    ``nav_sigma_enu_m`` when given. Without an exposure of two heads (or
+    ``camera_index``) the independent solution is returned. A note gives the components.
     """
     from .system import _groups, estimate_system
     from .time_delay import nav_weights
 
     args = (residual_m, R_b_enu, time_s, used, strip_index, strip_ids, block_index, block_ids,
             height_above_ground_m, component_sigma_m, settings)
-    res = estimate_system(*args, **kw)
+    camera = kw.get("camera_index")
+    if camera is None or not N_REWEIGHT:
+        return estimate_system(*args, **kw)
     group, _ = _groups(settings.shift, strip_index, block_index, strip_ids, block_ids)
     nav = kw.get("nav_sigma_enu_m")
+    used_rows = np.flatnonzero(used)
     b_known = None
     if nav is not None:
-        sel = np.flatnonzero(used)
         sigma_m = np.asarray(component_sigma_m, float)
-        w, _ = nav_weights(nav[sel], np.where(np.isfinite(sigma_m), sigma_m, 1.0))
+        w, _ = nav_weights(nav[used_rows], np.where(np.isfinite(sigma_m), sigma_m, 1.0))
         b_known = np.full(residual_m.shape, np.nan)
-        b_known[sel] = 1.0 / w
+        b_known[used_rows] = 1.0 / w
     how = "exposure covariance (" + ("navigation sigmas" if nav is not None else
                                      "fitted variance components") + ")"
-    used_rows = np.flatnonzero(used)
     exposure = np.full(used.shape[0], -1, np.intp)
     exposure[used_rows] = exposure_index(time_s[used_rows],
                                          None if group is None else group[used_rows])[0]
-    used_ab = None  # the components of ``res``'s weights
+    # the start: residuals less each head's mean per strip
+    key, n_keys = compact(camera[used_rows].astype(np.int64) * (int(strip_index.max()) + 1)
+                          + strip_index[used_rows])
+    n_strips = np.unique(strip_index[used_rows]).size
+    v0 = np.full(residual_m.shape, np.nan)
+    r = residual_m[used_rows]
+    cnt = np.bincount(key, minlength=n_keys)
+    v0[used_rows] = r - np.stack([np.bincount(key, r[:, k], n_keys) / cnt
+                                  for k in range(3)], axis=1)[key]
+    comps = variance_components(v0, exposure, 3 * (n_keys - n_strips), n_strips, b_known)
+    if comps is None:
+        return estimate_system(*args, **kw)
+    a, b, n_multi = comps
+
+    def level(a, b):  # b changes only when fitted (one value per component)
+        return np.concatenate([a, b if b_known is None else np.zeros(3)])
+
     for _ in range(N_REWEIGHT):
-        n_lever = sum(p.determinable for ps in res.camera_lever_arm for p in ps)
-        n_shift = len(res.shifts) * (2 if settings.shift == "strip-drift" else 1)
-        comps = variance_components(res.residual_after_m, exposure, n_lever, n_shift, b_known)
-        if comps is None:
-            return res
-        a, b, n_multi = comps
-        now = np.concatenate([a, np.mean(b[used_rows], axis=0)])
-        if used_ab is not None and np.all(np.abs(now - used_ab[3]) <= REWEIGHT_TOL * used_ab[3]):
-            a, b = used_ab[:2]
-            break  # settled: ``res`` is weighted with these within the tolerance
         res = estimate_system(*args, exposure_cov=ExposureCovariance(a, b, how, exposure),
                               **kw)
-        used_ab = (a, b, n_multi, now)
-    if used_ab is None:
-        return res
-    b_rms = np.sqrt(np.nanmean(b[np.all(np.isfinite(b), axis=1)], axis=0))
+        n_lever = sum(p.determinable for ps in res.camera_lever_arm for p in ps)
+        n_shift = len(res.shifts) * (2 if settings.shift == "strip-drift" else 1)
+        new = variance_components(res.residual_after_m, exposure, n_lever, n_shift, b_known)
+        if new is None or np.all(np.abs(level(*new[:2]) - level(a, b))
+                                 <= REWEIGHT_TOL * level(a, b)):
+            break  # settled: ``res`` is weighted with (a, b) within the tolerance
+        a, b, n_multi = new
+    b_rms = np.sqrt(b if b.ndim == 1 else np.nanmean(b[np.all(np.isfinite(b), axis=1)], axis=0))
     res.notes.append(
         "the heads' images of an exposure share its navigation record: dE, dN, dU weighted "
         "with the exposure's covariance a I + b 1 1^T (per head sqrt(a) "
