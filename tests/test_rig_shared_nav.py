@@ -48,10 +48,10 @@ def lever_errors(sim, res):
             for j, p in enumerate(ps) if p.determinable]
 
 
-@pytest.mark.parametrize("delay", [False, True])
-def test_normal_equations_equal_a_dense_generalised_least_squares(delay):
-    """Lever arms per head, shift and drift per strip (and a time delay: the dense
-    design), through the exposure rows, against ``(X^T C^-1 X)^-1 X^T C^-1 y`` with the
+@pytest.mark.parametrize(("delay", "lever"), [(False, True), (True, True), (False, False)])
+def test_normal_equations_equal_a_dense_generalised_least_squares(delay, lever):
+    """Lever arms per head (or none), shift and drift per strip (and a time delay: the
+    dense design), through the exposure rows, against ``(X^T C^-1 X)^-1 X^T C^-1 y`` with the
     full block-diagonal covariance."""
     rng = np.random.default_rng(4)
     n_heads, n_strips, per = 3, 3, 5
@@ -75,7 +75,7 @@ def test_normal_equations_equal_a_dense_generalised_least_squares(delay):
     vel = rng.normal(0, 50, (n, 3))
     res = estimate_system(y, R, t, np.ones(n, bool), strip, ["s0", "s1", "s2"],
                           np.zeros(n, np.intp), ["b"], None, np.sqrt(a),
-                          SystemSettings(shift="strip-drift", lever_arm=True, dc=False,
+                          SystemSettings(shift="strip-drift", lever_arm=lever, dc=False,
                                          time_delay="one" if delay else "off"),
                           velocity_enu_m_s=vel if delay else None,
                           camera_index=cam, camera_ids=ids,
@@ -90,6 +90,8 @@ def test_normal_equations_equal_a_dense_generalised_least_squares(delay):
             np.eye(3) * tau[i]
     if delay:
         X[:, :, -1] = -vel
+    L = 3 * n_heads if lever else 0
+    X = X[:, :, 3 * n_heads - L:]
     C = np.zeros((n, 3, n, 3))
     for k in range(3):
         C[:, k, :, k] = (e[:, None] == e[None, :]) * b_e[:, k][:, None]
@@ -105,15 +107,16 @@ def test_normal_equations_equal_a_dense_generalised_least_squares(delay):
     assert res.sigma0 == pytest.approx(s0, rel=1e-9)
     got = [p for ps in res.camera_lever_arm for p in ps]
     assert all(p.determinable for p in got)
-    np.testing.assert_allclose([p.value for p in got], x[:3 * n_heads], rtol=0, atol=1e-10)
-    np.testing.assert_allclose([p.sigma for p in got], sig[:3 * n_heads], rtol=1e-8)
+    assert len(got) == L
+    np.testing.assert_allclose([p.value for p in got], x[:L], rtol=0, atol=1e-10)
+    np.testing.assert_allclose([p.sigma for p in got], sig[:L], rtol=1e-8)
     assert len(res.shifts) == n_strips
     if delay:
         dt = res.time_delay.delays[0]
         assert dt.value_s == pytest.approx(x[-1], abs=1e-12)
         assert dt.sigma_s == pytest.approx(sig[-1], rel=1e-8)
     for s, sh in enumerate(res.shifts):
-        c0 = 3 * n_heads + 6 * s
+        c0 = L + 6 * s
         np.testing.assert_allclose(sh.value_m, x[c0:c0 + 3], rtol=0, atol=1e-10)
         np.testing.assert_allclose(sh.sigma_m, sig[c0:c0 + 3], rtol=1e-8)
         np.testing.assert_allclose(sh.drift_m_per_h, x[c0 + 3:c0 + 6], rtol=0, atol=1e-8)

@@ -275,6 +275,8 @@ class ExposureRows:
     def add_normal(self, Ngg: np.ndarray, bg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``G^T W G`` and ``G^T W r`` with the exposures' corrections."""
         p = self.Gp.shape[2]
+        if not p:  # no global parameter (no lever arm): nothing to correct
+            return Ngg, bg
         WG = (self.Gp * self.Wp[:, :, None]).reshape(-1, p)
         return Ngg + WG.T @ self.Gp.reshape(-1, p), bg + WG.T @ self.rp.reshape(-1)
 
