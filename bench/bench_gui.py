@@ -19,7 +19,9 @@ window is shown at 1400x900 (offscreen platform) and a ``QTimer`` ticking every
    included; after a run longer than ``AUTO_RERUN_MAX_S`` the window does not
    rerun by itself, and the benchmark presses Run as the user would).
 
-The longest gap between two ticks is the longest the event loop was blocked
+The empty window's first paint (start-up, 40-60 ms here, the same for any project) is
+left to finish before the project is opened and reported apart (``stall_startup_ms``,
+JSON). The longest gap between two ticks is the longest the event loop was blocked
 (reported in ms, the tick interval included); ``stall_open_cpu_ms`` (JSON) is the
 largest CPU time of the GUI thread between two ticks while opening: on a busy
 machine the gaps also hold the time other processes had the core. The *angle plot* column says
@@ -220,6 +222,10 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
     def result_after(k: int):
         return lambda: len(results) > k and getattr(results[-1], "result", None) is not None
 
+    # 0. the empty window's first paint (start-up, before any project: the same for every
+    # project, so reported on its own and not in the open's stall)
+    settle(300)
+    stall_startup = meter.max_gap
     # 1. open + calibrate until the plots are painted
     meter.reset()
     t0 = time.perf_counter()
@@ -266,6 +272,7 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
         recovery.recovery_path(project).unlink(missing_ok=True)
     return {
         "images": n_images,
+        "stall_startup_ms": 1000 * stall_startup,
         "open_calibrate_s": t_open,
         "stall_open_ms": 1000 * stall_open,
         "stall_open_cpu_ms": 1000 * stall_open_cpu,

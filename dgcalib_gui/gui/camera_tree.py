@@ -244,7 +244,7 @@ class CameraTreeMixin:
         return c * len(self.strip_ids) + self._kind(strip_row)[1]
 
     def hasChildren(self, parent: QModelIndex = _ROOT) -> bool:  # noqa: N802
-        if not self.n_cameras:
+        if not self.camera_ids:  # (not the property: the layout asks for every row)
             return super().hasChildren(parent)
         if not parent.isValid():
             return self.rowCount() > 0
@@ -374,7 +374,7 @@ class CameraTreeMixin:
 
     # ---- data -----------------------------------------------------------------------
     def flags(self, index: QModelIndex):
-        if not self.n_cameras or not index.isValid():
+        if not self.camera_ids or not index.isValid():
             return super().flags(index)
         check = index.column() == 0 and self.project is not None
         if index.internalId() <= self.n_groups + self._nb * self.n_cameras:  # not an image

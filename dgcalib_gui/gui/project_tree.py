@@ -270,6 +270,8 @@ class ProjectTreeModel(QAbstractItemModel):
             return bool(self.strip_ids)
         if parent.column() != 0:
             return False
+        if parent.internalId() == _TOP and not self.block_ids:  # a strip at the top: the
+            return bool(self.members.counts[parent.row()])      # tree's layout asks each
         kind, n = self._kind(parent)
         if kind == "block":
             return self.block_strips[n].size > 0
