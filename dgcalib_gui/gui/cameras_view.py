@@ -65,8 +65,10 @@ class CamerasTab(QWidget):
         self.rig_table.setFont(mono)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
-        layout.addWidget(QLabel("<b>Boresight and lever-arm correction dl per camera</b> "
-                                "(dl = given − true, body frame; shifts shared by the heads)"))
+        title = QLabel("<b>Boresight and lever-arm correction dl per camera</b> "
+                       "(dl = given − true, body frame; shifts shared by the heads)")
+        title.setWordWrap(True)  # else the Results dock is at least ~700 px wide
+        layout.addWidget(title)
         layout.addWidget(self.camera_table, 3)
         layout.addWidget(self.rig_label)
         layout.addWidget(self.rig_table, 2)

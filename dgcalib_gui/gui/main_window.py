@@ -103,10 +103,10 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.angle_time_box = QCheckBox("Against time, with each block's drift line")
         self.angle_time_box.setToolTip("x axis: hours since the first image; the boresight "
                                        "drift estimated per block drawn as a line")
-        self.residual_after_box = QCheckBox("After the system model (lever arm, shifts, drift, "
-                                            "dc, dt)")
-        self.residual_after_box.setToolTip("Residuals minus the fitted system calibration "
-                                           "(needs a system result)")
+        self.residual_after_box = QCheckBox("After the system model")
+        self.residual_after_box.setToolTip("Residuals minus the fitted system calibration: "
+                                           "lever arm, shifts, drift, dc, dt (needs a system "
+                                           "result)")
         self.residual_after_box.setEnabled(False)
         for box in (self.angle_time_box, self.residual_after_box):
             box.toggled.connect(self._on_view_option)

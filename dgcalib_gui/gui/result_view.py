@@ -30,6 +30,9 @@ RESIDUAL_VIEWS = {
 def residual_view_combo() -> QComboBox:
     """The selector of Fig. 6's components (item data: the keys of :data:`RESIDUAL_VIEWS`)."""
     box = QComboBox()
+    # Elide the long texts rather than make the window at least ~1500 px wide.
+    box.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+    box.setMinimumContentsLength(24)
     for key, (text, tip) in RESIDUAL_VIEWS.items():
         box.addItem(text, key)
         box.setItemData(box.count() - 1, tip, Qt.ItemDataRole.ToolTipRole)
