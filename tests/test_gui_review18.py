@@ -34,3 +34,19 @@ def test_window_fits_a_laptop_screen_with_a_usable_tree(window):
     QApplication.processEvents()
     assert window.width() == 1400
     assert window.tree_dock.width() >= 250
+
+
+def test_a_refused_field_names_its_range_once(qapp):
+    """The tooltip of a refused value said "(allowed: > 0.00 σ)" and again, on its own
+    line, "allowed: > 0.00 σ"."""
+    from dgcalib_gui.gui.range_spin import RangeSpinBox
+
+    box = RangeSpinBox(2, 0.5, " σ", "Outlier threshold k", key="outliers.k")
+    box.setToolTip("The rule's k")
+    box.lineEdit().setText("-5")
+    tip = box.toolTip()
+    assert tip.startswith("Outlier threshold k: -5.00 is refused (allowed: > 0.00 σ)")
+    assert tip.count("allowed") == 1 and "The rule's k" in tip
+    box.lineEdit().setText("2.5")
+    assert box.toolTip() == "The rule's k\nallowed: > 0.00 σ"  # valid: the range shown
+    box.deleteLater()

@@ -160,8 +160,8 @@ class RangeSpinBox(QDoubleSpinBox):
         self._show_tip()
 
     def _show_tip(self) -> None:
-        allowed = f"allowed: {self.allowed_text()}"
-        problem = self.problem()
+        problem = self.problem()  # a refusal names the allowed values itself
+        allowed = "" if problem else f"allowed: {self.allowed_text()}"
         text = "\n".join(t for t in (problem or "", self._tip, allowed) if t)
         super().setToolTip(text)
 
