@@ -50,3 +50,27 @@ def test_a_refused_field_names_its_range_once(qapp):
     box.lineEdit().setText("2.5")
     assert box.toolTip() == "The rule's k\nallowed: > 0.00 σ"  # valid: the range shown
     box.deleteLater()
+
+
+def test_open_folder_that_nothing_opens_says_so(window, tmp_path, monkeypatch):
+    """"Open folder" after an export, on a desktop without a file manager: the click
+    did nothing on screen (Qt's "Unable to detect a launcher" went to stderr only)."""
+    from PySide6.QtGui import QDesktopServices
+
+    from dgcalib_gui.gui import feedback
+    from dgcalib_gui.gui.message_bar import WARNING
+
+    opened: list = []
+    monkeypatch.setattr(QDesktopServices, "openUrl",
+                        staticmethod(lambda url: opened.append(url.toLocalFile()) or False))
+    bar = window.message_bar
+    bar.clear()
+    files = [tmp_path / "cal.json", tmp_path / "cal.summary.txt"]
+    msg = feedback.show_written(window, "Calibration exported", files, "calibration")
+    (label, open_folder), = msg.links
+    assert label == "Open folder"
+    open_folder()
+    assert opened == [str(tmp_path)]
+    warning = bar._messages[-1]
+    assert warning.level == WARNING and str(tmp_path) in warning.text
+    bar.clear()

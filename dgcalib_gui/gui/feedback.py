@@ -80,6 +80,15 @@ def open_path(path: str | Path) -> bool:
     return bool(QDesktopServices.openUrl(QUrl.fromLocalFile(str(Path(path).absolute()))))
 
 
+def open_or_say(w: MainWindow, path: str | Path) -> bool:
+    """:func:`open_path`, and a warning in the bar when no application opened it."""
+    if open_path(path):
+        return True
+    show_notice(w, "Could not open", f"{Path(path).absolute()}: the desktop has no "
+                "application for it (no file manager?); open it yourself")
+    return False
+
+
 def show_log(w: MainWindow) -> None:
     w.log_dock.show()
     w.log_dock.raise_()
@@ -110,9 +119,9 @@ def show_written(w: MainWindow, what: str, files: Iterable[str | Path], kind: st
     text = f"{len(files)} file{'s' if len(files) != 1 else ''} written{where}: {names}"
     links: list[tuple[str, Callable[[], object]]] = []
     if len(files) == 1:
-        links.append(("Open file", lambda f=files[0]: open_path(f)))
+        links.append(("Open file", lambda f=files[0]: open_or_say(w, f)))
     if folders:
-        links.append(("Open folder", lambda d=folders[0]: open_path(d)))
+        links.append(("Open folder", lambda d=folders[0]: open_or_say(w, d)))
     detail = "\n".join(str(f) for f in files) + (f"\n{note}" if note else "")
     return w.message_bar.success(text + (f" ({note})" if note else ""), title=what,
                                  links=links, detail=detail)
