@@ -6,9 +6,23 @@ One window for the file (module fixture), offscreen.
 from __future__ import annotations
 
 import pytest
+from conftest import copy_sample
+from PySide6.QtCore import QEventLoop, QTimer
 from PySide6.QtWidgets import QApplication
 
 from dgcalib_gui.gui.main_window import MainWindow
+
+
+def wait_for(signal, action, timeout_ms: int = 15000) -> None:
+    """Do ``action`` and wait for ``signal``."""
+    got: list = []
+    loop = QEventLoop()
+    signal.connect(lambda *a: (got.append(a), loop.quit()))
+    action()
+    if not got:
+        QTimer.singleShot(timeout_ms, loop.quit)
+        loop.exec()
+    assert got, "timed out"
 
 
 @pytest.fixture(scope="module")
@@ -16,7 +30,9 @@ def window(qapp):
     w = MainWindow(remember_layout=False)
     w.show()
     QApplication.processEvents()
+    w.rerun_timer.setInterval(0)
     yield w
+    w.runner.abandon()
     w.setWindowModified(False)
     w.close()
     w.deleteLater()
@@ -73,4 +89,38 @@ def test_open_folder_that_nothing_opens_says_so(window, tmp_path, monkeypatch):
     assert opened == [str(tmp_path)]
     warning = bar._messages[-1]
     assert warning.level == WARNING and str(tmp_path) in warning.text
+    bar.clear()
+
+
+@pytest.fixture(scope="module")
+def calibrated(window, tmp_path_factory):
+    """The window with a copy of the two-heights sample, calibrated."""
+    path = copy_sample(tmp_path_factory.mktemp("rev18"), "oeepe_c1_two_heights")
+    wait_for(window.resultApplied, lambda: window.open_project(path, run_calibration=True))
+    return window
+
+
+def test_a_successful_export_replaces_its_failure_in_the_bar(calibrated, tmp_path,
+                                                             monkeypatch):
+    """EO export onto an input (refused, red), then to a good file: the red "Cannot
+    export the exterior orientation" stayed above "Exterior orientation exported"."""
+    from dgcalib_gui.gui import use_calibration
+    from dgcalib_gui.gui.message_bar import CRITICAL, SUCCESS
+
+    w = calibrated
+    bar = w.message_bar
+    bar.clear()
+    target = [str(w.project.input_files()[0])]
+    monkeypatch.setattr(MainWindow, "ask_save_path",
+                        classmethod(lambda cls, *a: target[0]))
+    monkeypatch.setattr(MainWindow, "ask_eo_options", classmethod(
+        lambda cls, *a, **k: {"format": "opk", "frame": "grid", "apply_shifts": False}))
+    assert use_calibration.export_eo_interactive(w) is None  # an input: refused
+    assert [(m.level, m.title) for m in bar.messages()] == [
+        (CRITICAL, "Cannot export the exterior orientation")]
+    target[0] = str(tmp_path / "eo.opk.txt")
+    assert use_calibration.export_eo_interactive(w) is not None
+    assert [(m.level, m.title) for m in bar.messages()] == [
+        (SUCCESS, "Exterior orientation exported")]
+    assert (tmp_path / "eo.opk.txt").stat().st_size > 0
     bar.clear()

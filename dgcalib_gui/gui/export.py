@@ -112,7 +112,8 @@ def export_calibration_interactive(w: MainWindow) -> list[Path] | None:
             path, out.result, w.project.settings(), w.project.name,
             (out.data.report.at_only, out.data.report.navigation_only), w.plots, "png")
     except (InputError, OSError) as exc:
-        feedback.show_problem(w, "Cannot export the calibration", str(exc))
+        feedback.show_problem(w, "Cannot export the calibration", str(exc),
+                              feedback.export_key("calibration"))
         return None
     feedback.show_written(w, "Calibration exported", written, "calibration")
     return written
@@ -138,7 +139,8 @@ def export_plots_interactive(w: MainWindow) -> list[Path] | None:
     try:
         written = export_plots(base, w.plots, fmt)
     except OSError as exc:
-        feedback.show_problem(w, "Cannot export the plots", str(exc))
+        feedback.show_problem(w, "Cannot export the plots", str(exc),
+                              feedback.export_key("plots"))
         return None
     feedback.show_written(w, "Plots exported", written, "plots")
     return written

@@ -124,13 +124,19 @@ def show_written(w: MainWindow, what: str, files: Iterable[str | Path], kind: st
         links.append(("Open folder", lambda d=folders[0]: open_or_say(w, d)))
     detail = "\n".join(str(f) for f in files) + (f"\n{note}" if note else "")
     return w.message_bar.success(text + (f" ({note})" if note else ""), title=what,
-                                 links=links, detail=detail)
+                                 links=links, detail=detail, key=export_key(kind))
 
 
-def show_problem(w: MainWindow, title: str, text: str) -> mb.Message:
+def export_key(kind: str) -> str:
+    """The bar's key of an export's message: a success replaces the failure before it."""
+    return f"export:{kind}"
+
+
+def show_problem(w: MainWindow, title: str, text: str, key: str | None = None) -> mb.Message:
     """An error the user need not decide on: the bar (critical) and the log."""
     w.log.log(f"{title}: {text}", "error")
-    return w.message_bar.critical(text, title=title, links=[("Show log", lambda: show_log(w))])
+    return w.message_bar.critical(text, title=title, links=[("Show log", lambda: show_log(w))],
+                                  key=key)
 
 
 def show_notice(w: MainWindow, title: str, text: str) -> mb.Message:

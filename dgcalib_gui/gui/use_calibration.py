@@ -146,7 +146,8 @@ def export_eo_interactive(w: MainWindow) -> Path | None:
         write_eo(path, run.eo, fmt, comments=[f"calibration: current result of "
                                                f"{w.project.name}"])
     except (InputError, OSError, ValueError, KeyError) as exc:
-        feedback.show_problem(w, "Cannot export the exterior orientation", str(exc))
+        feedback.show_problem(w, "Cannot export the exterior orientation", str(exc),
+                              feedback.export_key("eo"))
         return None
     if run.check is not None:
         for line in run.check.lines():
@@ -181,7 +182,8 @@ def export_report_interactive(w: MainWindow) -> Path | None:
     try:
         write_report(path, calib, w.project, checks, warnings)
     except (InputError, OSError) as exc:
-        feedback.show_problem(w, "Cannot write the report", str(exc))
+        feedback.show_problem(w, "Cannot write the report", str(exc),
+                              feedback.export_key("report"))
         return None
     for c in checks:
         for line in c.lines():
