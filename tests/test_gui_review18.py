@@ -124,3 +124,21 @@ def test_a_successful_export_replaces_its_failure_in_the_bar(calibrated, tmp_pat
         (SUCCESS, "Exterior orientation exported")]
     assert (tmp_path / "eo.opk.txt").stat().st_size > 0
     bar.clear()
+
+
+def test_opening_a_project_without_a_run_forgets_the_zoom(calibrated, tmp_path):
+    """File > Open Sample (no run) after zooming: the empty plots kept the last
+    project's zoomed ranges until Run."""
+    w = calibrated
+    boxes = [p.getViewBox() for p in w.angle_plot.panels] + [w.plan_view.plot_item.getViewBox()]
+    for vb in boxes:  # a wheel zoom, as the user's
+        vb.scaleBy((0.2, 0.2))
+        vb.sigRangeChangedManually.emit(vb.state["mouseEnabled"])
+    zoomed = [vb.viewRange() for vb in boxes]
+    other = copy_sample(tmp_path, "oeepe_c1_5000")
+    wait_for(w.resultApplied, lambda: w.open_project(other))
+    QApplication.processEvents()
+    assert w.output is None or w.output.result is None  # not calibrated
+    for vb, old in zip(boxes, zoomed):
+        assert vb.viewRange() != old
+        assert all(vb.autoRangeEnabled())

@@ -111,7 +111,7 @@ class SeriesViewMixin:
         """Forget the user's zoom: the next data shows its default ranges (another project)."""
         for k, p in enumerate(self.panels):
             self._user_range[k] = False
-            p.getViewBox().enableAutoRange()
+            blank_range(p.getViewBox())
 
     def _set_box_entry(self, shown: bool) -> None:
         if shown == self._box_entry:
@@ -257,3 +257,10 @@ def _set_markers(item, x: np.ndarray, y: np.ndarray, style: np.ndarray) -> None:
             item.set_styles(style)
         return
     item.setData(x, y, style)
+
+
+def blank_range(vb) -> None:
+    """Auto range on, and 0..1 until data comes: an empty plot must not keep the last
+    project's range (auto range alone leaves it, having nothing to fit)."""
+    vb.setRange(xRange=(0.0, 1.0), yRange=(0.0, 1.0), padding=0.0, disableAutoRange=False)
+    vb.enableAutoRange()

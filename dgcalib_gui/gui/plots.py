@@ -43,7 +43,7 @@ from .plot_layers import (  # noqa: E402
     side_legend,
 )
 from .plot_prerender import PRERENDER_TURN_S, PrerenderMixin  # noqa: E402, F401
-from .plot_series_view import SeriesViewMixin, _set_markers  # noqa: E402
+from .plot_series_view import SeriesViewMixin, _set_markers, blank_range  # noqa: E402
 
 PICK_RADIUS_PX = 8.0
 _FADED_ALPHA = 50
@@ -465,7 +465,7 @@ class PlanView(PrerenderMixin, _PickMixin, pg.PlotWidget):
             item.setData(*_empty())
         self.data = None
         self._pick_xy = []
-        self.plot_item.enableAutoRange()  # another project: its own extent
+        blank_range(self.plot_item.getViewBox())  # another project: its own extent
 
     def set_plan(self, data: PlanData, strip_index: np.ndarray,
                  strip_enabled: np.ndarray) -> None:
