@@ -142,3 +142,23 @@ def test_opening_a_project_without_a_run_forgets_the_zoom(calibrated, tmp_path):
     for vb, old in zip(boxes, zoomed):
         assert vb.viewRange() != old
         assert all(vb.autoRangeEnabled())
+
+
+def test_the_bar_cuts_a_long_warning_between_words(qapp):
+    """late_events.dgcal: the bar showed "dt = +31.6 +- 0.… …" (cut inside 0.9)."""
+    from types import SimpleNamespace
+
+    from dgcalib_gui.gui import feedback
+    from dgcalib_gui.gui.message_bar import MessageBar
+
+    head = "the strips' mean projection-centre residuals reverse: an event delay, dt = "
+    warning = head + "x" * (feedback.FIRST_WARNING_CHARS - 13 - len(head)) + " +31.6 +- 0.9 ms"
+    assert warning.index("0.9") < feedback.FIRST_WARNING_CHARS - 1 < len(warning)
+    result = SimpleNamespace(diagnostics=[], warnings=[warning, "image 99001 left out"])
+    out = SimpleNamespace(result=result, warnings=[],
+                          data=SimpleNamespace(report=SimpleNamespace(warnings=[])))
+    bar = MessageBar()
+    text = feedback.show_run_warnings(SimpleNamespace(message_bar=bar), out).text
+    assert text.endswith(" +31.6 +-… …"), text  # the number whole, or not at all
+    assert "0." not in text
+    bar.deleteLater()

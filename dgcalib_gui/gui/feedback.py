@@ -164,7 +164,8 @@ def show_run_warnings(w: MainWindow, out) -> mb.Message | None:
         return None
     first = found[0]
     if len(first) > FIRST_WARNING_CHARS:
-        first = first[:FIRST_WARNING_CHARS - 1].rstrip() + "…"
+        cut = first[:FIRST_WARNING_CHARS - 1]  # at a space: never inside a number
+        first = (cut.rsplit(" ", 1)[0] if " " in cut else cut).rstrip(" ,;:") + "…"
     n = len(found)
     text = f"{n} warning{'s' if n != 1 else ''}: {first}" + (" …" if n > 1 else "")
     return w.message_bar.warning(
