@@ -162,3 +162,19 @@ def test_the_bar_cuts_a_long_warning_between_words(qapp):
     assert text.endswith(" +31.6 +-… …"), text  # the number whole, or not at all
     assert "0." not in text
     bar.deleteLater()
+
+
+def test_a_rig_result_leaves_the_plots_their_width(window):
+    """The five-head rig: the block box's note ("camera N (the reference head; every
+    head in Cameras), method ...") did not wrap: the Results dock took ~700 px and the
+    plots ~370 ("Angular differences per image (pape")."""
+    from conftest import sample_project
+
+    wait_for(window.resultApplied,
+             lambda: window.open_project(sample_project("oeepe_rig_5heads"), True))
+    assert window.results.method_label.text().startswith("camera N (the reference head")
+    assert window.results_dock.minimumSizeHint().width() <= 450
+    window.resize(1400, 900)
+    window._default_docks()
+    QApplication.processEvents()
+    assert window.centralWidget().width() >= 550

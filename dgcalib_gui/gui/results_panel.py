@@ -264,6 +264,7 @@ class ResultsPanel(QWidget):
             label.setFont(bold)
         self.method_label = QLabel("")
         self.method_label.setStyleSheet("color: #555;")
+        self.method_label.setWordWrap(True)  # a rig's note: else the dock is ~700 px wide
         grid.addWidget(self.method_label, 3, 0, 1, 4)
         self.counts_label = QLabel("No calibration yet: Calibration > Run (F5).")
         self.counts_label.setWordWrap(True)
