@@ -178,3 +178,22 @@ def test_a_rig_result_leaves_the_plots_their_width(window):
     window._default_docks()
     QApplication.processEvents()
     assert window.centralWidget().width() >= 550
+
+
+def test_a_rigs_legend_fits_its_plot(window):
+    """Nine legend entries (four markers, five cameras) in pyqtgraph's fixed six columns:
+    at a plot ~500 px wide "camera F" was cut at the edge."""
+    from conftest import sample_project
+
+    if window.project is None or window.project.path != sample_project("oeepe_rig_5heads"):
+        wait_for(window.resultApplied,
+                 lambda: window.open_project(sample_project("oeepe_rig_5heads"), True))
+    plot = window.angle_plot
+    window.tabs.setCurrentIndex(0)
+    assert len(plot.legend.items) == 9
+    for width in (1000, 1600):
+        window.resize(width, 900)
+        window._default_docks()
+        QApplication.processEvents()
+        assert plot.legend.sceneBoundingRect().right() <= plot.width()
+    assert plot.legend.columnCount >= 5  # wide: not one entry a row

@@ -345,6 +345,18 @@ def header_legend(layout: pg.GraphicsLayout, row: int, columns: int = 6) -> pg.L
     return legend
 
 
+def fit_legend_columns(legend: pg.LegendItem, width_px: float, most: int = 6) -> None:
+    """As many columns as entries of the widest kind fit in ``width_px`` (at most ``most``):
+    a header legend wider than its plot is cut at the edge (a rig's cameras)."""
+    if not legend.items:
+        return
+    entry = max(s.boundingRect().width() + lab.boundingRect().width()
+                for s, lab in legend.items) + 2 * legend.layout.horizontalSpacing()
+    n = int(max(1, min(most, len(legend.items), (width_px - 10) // max(entry, 1.0))))
+    if n != legend.columnCount:
+        legend.setColumnCount(n)
+
+
 def side_legend(plot: pg.PlotItem) -> pg.LegendItem:
     """A legend in a column of its own right of ``plot``'s view box: never over data."""
     legend = pg.LegendItem(offset=None, labelTextSize="8pt", colCount=1, pen=None, brush=None)

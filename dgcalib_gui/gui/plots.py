@@ -38,6 +38,7 @@ from .plot_layers import (  # noqa: E402
     MarkerSample,
     PlainAxis,
     _arrow,
+    fit_legend_columns,
     marker_items,
     marker_styles,
     side_legend,
@@ -281,6 +282,12 @@ class StripSeriesPlot(SeriesViewMixin, PrerenderMixin, _PickMixin, pg.GraphicsLa
             legend.addItem(MarkerSample(item), text)
             self._legend_items.append(item)
         self._legend_entries = list(entries)
+        fit_legend_columns(legend, self.width())
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 - the legend's columns follow
+        super().resizeEvent(event)
+        if hasattr(self, "legend") and not self.closed:  # (made in __init__; gone at close)
+            fit_legend_columns(self.legend, self.width())
 
     def legend_texts(self) -> list[str]:
         """The colour entries of the legend (tests)."""
