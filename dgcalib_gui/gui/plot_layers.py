@@ -350,9 +350,12 @@ def fit_legend_columns(legend: pg.LegendItem, width_px: float, most: int = 6) ->
     a header legend wider than its plot is cut at the edge (a rig's cameras)."""
     if not legend.items:
         return
-    entry = max(s.boundingRect().width() + lab.boundingRect().width()
-                for s, lab in legend.items) + 2 * legend.layout.horizontalSpacing()
-    n = int(max(1, min(most, len(legend.items), (width_px - 10) // max(entry, 1.0))))
+    gap = 2 * legend.layout.horizontalSpacing()
+    widths = [s.boundingRect().width() + lab.boundingRect().width() + gap
+              for s, lab in legend.items]
+    n = min(most, len(widths))  # row by row, a column as wide as its widest entry
+    while n > 1 and sum(max(widths[c::n]) for c in range(n)) > width_px - 10:
+        n -= 1
     if n != legend.columnCount:
         legend.setColumnCount(n)
 
