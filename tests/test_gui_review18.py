@@ -5,6 +5,7 @@ One window for the file (module fixture), offscreen.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from conftest import copy_sample
 from PySide6.QtCore import QEventLoop, QTimer
@@ -141,7 +142,18 @@ def test_opening_a_project_without_a_run_forgets_the_zoom(calibrated, tmp_path):
     assert w.output is None or w.output.result is None  # not calibrated
     for vb, old in zip(boxes, zoomed):
         assert vb.viewRange() != old
-        assert all(vb.autoRangeEnabled())
+    for p in w.angle_plot.panels + w.residual_plot.panels + [w.plan_view.plot_item]:
+        assert all(p.getViewBox().autoRangeEnabled())  # (x linked: none switched off)
+    # then run, Fig. 6 not shown meanwhile: shown, it spans its images (not 0..1)
+    w.tabs.setCurrentIndex(0)
+    wait_for(w.resultApplied, w.run_calibration)
+    w.tabs.setCurrentIndex(1)
+    QApplication.processEvents()
+    x = w.residual_plot.data.x
+    for p in w.residual_plot.panels:
+        lo, hi = p.getViewBox().viewRange()[0]
+        assert lo <= x.min() and hi >= x.max() and hi - lo < 2 * np.ptp(x)
+    w.tabs.setCurrentIndex(0)
 
 
 def test_the_bar_cuts_a_long_warning_between_words(qapp):

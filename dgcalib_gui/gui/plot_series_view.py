@@ -109,9 +109,9 @@ class SeriesViewMixin:
 
     def reset_views(self) -> None:
         """Forget the user's zoom: the next data shows its default ranges (another project)."""
-        for k, p in enumerate(self.panels):
+        for k in range(len(self.panels)):
             self._user_range[k] = False
-            blank_range(p.getViewBox())
+        blank_range(*(p.getViewBox() for p in self.panels))
 
     def _set_box_entry(self, shown: bool) -> None:
         if shown == self._box_entry:
@@ -259,8 +259,11 @@ def _set_markers(item, x: np.ndarray, y: np.ndarray, style: np.ndarray) -> None:
     item.setData(x, y, style)
 
 
-def blank_range(vb) -> None:
+def blank_range(*boxes) -> None:
     """Auto range on, and 0..1 until data comes: an empty plot must not keep the last
-    project's range (auto range alone leaves it, having nothing to fit)."""
-    vb.setRange(xRange=(0.0, 1.0), yRange=(0.0, 1.0), padding=0.0, disableAutoRange=False)
-    vb.enableAutoRange()
+    project's range (auto range alone leaves it, having nothing to fit). Every range
+    first, then auto range: a linked view's range switches its partner's auto range off."""
+    for vb in boxes:
+        vb.setRange(xRange=(0.0, 1.0), yRange=(0.0, 1.0), padding=0.0, disableAutoRange=False)
+    for vb in boxes:
+        vb.enableAutoRange()
