@@ -80,6 +80,15 @@ def open_path(path: str | Path) -> bool:
     return bool(QDesktopServices.openUrl(QUrl.fromLocalFile(str(Path(path).absolute()))))
 
 
+def open_or_say(w: MainWindow, path: str | Path) -> bool:
+    """:func:`open_path`, and a warning in the bar when no application opened it."""
+    if open_path(path):
+        return True
+    show_notice(w, "Could not open", f"{Path(path).absolute()}: the desktop has no "
+                "application for it (no file manager?); open it yourself")
+    return False
+
+
 def show_log(w: MainWindow) -> None:
     w.log_dock.show()
     w.log_dock.raise_()
@@ -110,18 +119,24 @@ def show_written(w: MainWindow, what: str, files: Iterable[str | Path], kind: st
     text = f"{len(files)} file{'s' if len(files) != 1 else ''} written{where}: {names}"
     links: list[tuple[str, Callable[[], object]]] = []
     if len(files) == 1:
-        links.append(("Open file", lambda f=files[0]: open_path(f)))
+        links.append(("Open file", lambda f=files[0]: open_or_say(w, f)))
     if folders:
-        links.append(("Open folder", lambda d=folders[0]: open_path(d)))
+        links.append(("Open folder", lambda d=folders[0]: open_or_say(w, d)))
     detail = "\n".join(str(f) for f in files) + (f"\n{note}" if note else "")
     return w.message_bar.success(text + (f" ({note})" if note else ""), title=what,
-                                 links=links, detail=detail)
+                                 links=links, detail=detail, key=export_key(kind))
 
 
-def show_problem(w: MainWindow, title: str, text: str) -> mb.Message:
+def export_key(kind: str) -> str:
+    """The bar's key of an export's message: a success replaces the failure before it."""
+    return f"export:{kind}"
+
+
+def show_problem(w: MainWindow, title: str, text: str, key: str | None = None) -> mb.Message:
     """An error the user need not decide on: the bar (critical) and the log."""
     w.log.log(f"{title}: {text}", "error")
-    return w.message_bar.critical(text, title=title, links=[("Show log", lambda: show_log(w))])
+    return w.message_bar.critical(text, title=title, links=[("Show log", lambda: show_log(w))],
+                                  key=key)
 
 
 def show_notice(w: MainWindow, title: str, text: str) -> mb.Message:
@@ -149,7 +164,8 @@ def show_run_warnings(w: MainWindow, out) -> mb.Message | None:
         return None
     first = found[0]
     if len(first) > FIRST_WARNING_CHARS:
-        first = first[:FIRST_WARNING_CHARS - 1].rstrip() + "…"
+        cut = first[:FIRST_WARNING_CHARS - 1]  # at a space: never inside a number
+        first = (cut.rsplit(" ", 1)[0] if " " in cut else cut).rstrip(" ,;:") + "…"
     n = len(found)
     text = f"{n} warning{'s' if n != 1 else ''}: {first}" + (" …" if n > 1 else "")
     return w.message_bar.warning(

@@ -345,6 +345,21 @@ def header_legend(layout: pg.GraphicsLayout, row: int, columns: int = 4) -> pg.L
     return legend
 
 
+def fit_legend_columns(legend: pg.LegendItem, width_px: float, most: int = 6) -> None:
+    """As many columns as entries of the widest kind fit in ``width_px`` (at most ``most``):
+    a header legend wider than its plot is cut at the edge (a rig's cameras)."""
+    if not legend.items:
+        return
+    gap = 2 * legend.layout.horizontalSpacing()
+    widths = [s.boundingRect().width() + lab.boundingRect().width() + gap
+              for s, lab in legend.items]
+    n = min(most, len(widths))  # row by row, a column as wide as its widest entry
+    while n > 1 and sum(max(widths[c::n]) for c in range(n)) > width_px - 10:
+        n -= 1
+    if n != legend.columnCount:
+        legend.setColumnCount(n)
+
+
 def side_legend(plot: pg.PlotItem) -> pg.LegendItem:
     """A legend in a column of its own right of ``plot``'s view box: never over data."""
     legend = pg.LegendItem(offset=None, labelTextSize="8pt", colCount=1, pen=None, brush=None)

@@ -38,12 +38,13 @@ from .plot_layers import (  # noqa: E402
     MarkerSample,
     PlainAxis,
     _arrow,
+    fit_legend_columns,
     marker_items,
     marker_styles,
     side_legend,
 )
 from .plot_prerender import PRERENDER_TURN_S, PrerenderMixin  # noqa: E402, F401
-from .plot_series_view import SeriesViewMixin, _set_markers  # noqa: E402
+from .plot_series_view import SeriesViewMixin, _set_markers, blank_range  # noqa: E402
 
 PICK_RADIUS_PX = 8.0
 _FADED_ALPHA = 50
@@ -281,6 +282,12 @@ class StripSeriesPlot(SeriesViewMixin, PrerenderMixin, _PickMixin, pg.GraphicsLa
             legend.addItem(MarkerSample(item), text)
             self._legend_items.append(item)
         self._legend_entries = list(entries)
+        fit_legend_columns(legend, self.width())
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 - the legend's columns follow
+        super().resizeEvent(event)
+        if hasattr(self, "legend") and not self.closed:  # (made in __init__; gone at close)
+            fit_legend_columns(self.legend, self.width())
 
     def legend_texts(self) -> list[str]:
         """The colour entries of the legend (tests)."""
@@ -465,7 +472,7 @@ class PlanView(PrerenderMixin, _PickMixin, pg.PlotWidget):
             item.setData(*_empty())
         self.data = None
         self._pick_xy = []
-        self.plot_item.enableAutoRange()  # another project: its own extent
+        blank_range(self.plot_item.getViewBox())  # another project: its own extent
 
     def set_plan(self, data: PlanData, strip_index: np.ndarray,
                  strip_enabled: np.ndarray) -> None:
