@@ -30,17 +30,14 @@ RESIDUAL_VIEWS = {
 def residual_view_combo() -> QComboBox:
     """The selector of Fig. 6's components (item data: the keys of :data:`RESIDUAL_VIEWS`)."""
     box = QComboBox()
-    # Elide the long texts rather than make the window at least ~1500 px wide.
+    # Elide the long texts rather than make the window at least ~1500 px wide (the plot
+    # tabs' minimum width squeezed the side docks).
     box.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
-    box.setMinimumContentsLength(24)
+    box.setMinimumContentsLength(30)
     for key, (text, tip) in RESIDUAL_VIEWS.items():
         box.addItem(text, key)
         box.setItemData(box.count() - 1, tip, Qt.ItemDataRole.ToolTipRole)
     box.setToolTip("Components of Fig. 6. " + RESIDUAL_VIEWS["track"][1])
-    # sized for about 30 characters (longer texts elided), not the longest item: the
-    # plot tabs' minimum width would squeeze the side docks
-    box.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
-    box.setMinimumContentsLength(30)
     return box
 
 
