@@ -444,15 +444,20 @@ def test_every_at_file_of_a_rig_is_watched_and_relocatable(tmp_path):
 
 
 def test_the_cameras_tab_does_not_widen_the_results_dock(rig):
-    """Its wide tables (hidden or shown) leave the dock's size hint to the other tabs: with
-    them counted the results dock took 620 of 1400 px and squeezed the tree."""
-    tabs = rig["window"].results.tabs
-    page = rig["window"].cameras.tab
-    with_tab = tabs.sizeHint().width()
-    tabs.removeTab(rig["window"].cameras.tab_index)
+    """Hidden (every one-camera project), its wide tables must not count in the results
+    dock's size: they did, the dock took 620 of 1400 px and squeezed the tree."""
+    from PySide6.QtWidgets import QWidget
+
+    w = rig["window"]
+    tabs, page, i = w.results.tabs, w.cameras.tab, w.cameras.tab_index
+    filler = QWidget()
+    filler.setMinimumWidth(2000)  # as wide tables make it
+    page.layout().addWidget(filler)
+    tabs.setTabVisible(i, False)
     try:
-        assert tabs.sizeHint().width() == with_tab
-        assert page.sizeHint().width() > with_tab  # (what would have widened it)
+        assert page.sizeHint().width() >= 2000
+        assert w.results.sizeHint().width() < 1000
     finally:
-        rig["window"].cameras.tab_index = tabs.insertTab(rig["window"].cameras.tab_index, page,
-                                                          "Cameras")
+        page.layout().removeWidget(filler)
+        filler.deleteLater()
+        tabs.setTabVisible(i, True)
