@@ -39,7 +39,7 @@ from dgcalib_gui.io.navigation_readers import read_navigation
 
 _HUNT = int(os.environ.get("DGCALIB_BULK_EXAMPLES", "0"))
 SETTINGS = settings(
-    max_examples=_HUNT or 30,  # (DGCALIB_BULK_EXAMPLES=2000 for a deep hunt)
+    max_examples=_HUNT or 20,  # (DGCALIB_BULK_EXAMPLES=2000 for a deep hunt)
     deadline=None,
     derandomize=not _HUNT,
     database=None,

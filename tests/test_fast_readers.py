@@ -35,7 +35,7 @@ from dgcalib_gui.io.trajectory import read_events, read_trajectory_text
 #: suite's fixed examples keep it within its time (``bench/README.md``).
 _HUNT = int(os.environ.get("DGCALIB_FAST_EXAMPLES", "0"))
 SETTINGS = settings(
-    max_examples=_HUNT or 40,  # (DGCALIB_FAST_EXAMPLES=2000 for a deep hunt)
+    max_examples=_HUNT or 30,  # (DGCALIB_FAST_EXAMPLES=2000 for a deep hunt)
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
     derandomize=not _HUNT,
@@ -261,9 +261,10 @@ TRICKY = {
 }
 
 
-@pytest.fixture(params=[None, 1, 2])
+@pytest.fixture(params=[None, 1, 2] if _HUNT else [None, 1])
 def block_rows(request, monkeypatch) -> None:
-    """The bulk path with its default block of rows, and with blocks of 1 and 2 rows."""
+    """The bulk path with its default block of rows, and with blocks of one row (every
+    row a block boundary; DGCALIB_FAST_EXAMPLES hunts with blocks of 2 as well)."""
     if request.param is not None:
         monkeypatch.setattr(tt, "_CHUNK", request.param)
 

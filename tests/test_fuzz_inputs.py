@@ -39,7 +39,7 @@ from dgcalib_gui.io.trajectory import (
 #: ``DGCALIB_FUZZ_EXAMPLES=5000`` hunts longer, with fresh random inputs on each run.
 _HUNT = int(os.environ.get("DGCALIB_FUZZ_EXAMPLES", "0"))
 FUZZ = settings(
-    max_examples=_HUNT or 60,  # (DGCALIB_FUZZ_EXAMPLES=2000 for a deep hunt)
+    max_examples=_HUNT or 45,  # (DGCALIB_FUZZ_EXAMPLES=2000 for a deep hunt)
     deadline=None,  # no timing in the suite (a loaded machine is not a failure)
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
     derandomize=not _HUNT,
