@@ -119,8 +119,9 @@ class RangeSpinBox(QDoubleSpinBox):
         text += f" {unit}" if unit and (lo is not None or hi is not None) else ""
         return text + (f"; empty: {NOT_SET}" if self.nullable else "")
 
-    def _typed(self) -> str:
-        text = self.lineEdit().text()
+    def _typed(self, text: str | None = None) -> str:
+        """``text`` (default: the field's) without the unit suffix and outer blanks."""
+        text = self.lineEdit().text() if text is None else text
         for suffix in (self.suffix(), self.suffix().strip()):
             if suffix and text.endswith(suffix):
                 text = text[: -len(suffix)]
@@ -184,12 +185,7 @@ class RangeSpinBox(QDoubleSpinBox):
 
     # ---- Qt's number handling, without the range -------------------------------------
     def validate(self, text: str, pos: int):  # noqa: D102
-        typed = text
-        for suffix in (self.suffix(), self.suffix().strip()):
-            if suffix and typed.endswith(suffix):
-                typed = typed[: -len(suffix)]
-                break
-        typed = typed.strip()
+        typed = self._typed(text)
         if self.nullable and typed in ("", NOT_SET):
             return QValidator.State.Acceptable, text, pos
         if typed in ("", "-", "+") or typed.endswith((".", ",")) and typed[:-1] in ("", "-",
@@ -206,12 +202,7 @@ class RangeSpinBox(QDoubleSpinBox):
         return QValidator.State.Acceptable, text, pos
 
     def valueFromText(self, text: str) -> float:  # noqa: N802
-        typed = text
-        for suffix in (self.suffix(), self.suffix().strip()):
-            if suffix and typed.endswith(suffix):
-                typed = typed[: -len(suffix)]
-                break
-        typed = typed.strip()
+        typed = self._typed(text)
         if self.nullable and typed in ("", NOT_SET):
             return NOT_SET_VALUE
         value = self._parse(typed)
