@@ -45,7 +45,6 @@ from .project_tree import (
     FETCH_BATCH,
     ProjectTreeModel,
     _fmt,
-    _is_checked,
     _Members,
 )
 
@@ -381,20 +380,10 @@ class CameraTreeMixin:
             return _FLAGS_CHECK if check else _FLAGS
         return _FLAGS_LEAF_CHECK if check else _FLAGS_LEAF
 
-    def setData(self, index: QModelIndex, value, role: int = Role.EditRole) -> bool:  # noqa: N802
-        if not self.n_cameras:
-            return super().setData(index, value, role)
-        if not index.isValid() or role != Role.CheckStateRole or index.column() != 0:
-            return False
-        checked = _is_checked(value)
-        kind, n = self._kind(index)
-        if kind == "block":
-            return self.set_block_enabled(n, checked)
-        if kind == "camera":
+    def _set_checked(self, kind: str, n: int, checked: bool) -> bool:
+        if kind == "camera":  # (the base's setData, with the camera rows)
             return self.set_camera_enabled(n % self.n_cameras, checked)
-        if kind == "strip":
-            return self.set_strip_enabled(n, checked)
-        return self.set_image_checked(n, checked)
+        return super()._set_checked(kind, n, checked)
 
     def camera_result(self, c: int):
         """The result's :class:`~dgcalib_gui.core.rig.CameraResult` of camera ``c``, or None."""

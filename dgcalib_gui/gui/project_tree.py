@@ -406,8 +406,11 @@ class ProjectTreeModel(QAbstractItemModel):
     def setData(self, index: QModelIndex, value, role: int = Role.EditRole) -> bool:
         if not index.isValid() or role != Role.CheckStateRole or index.column() != 0:
             return False
-        checked = _is_checked(value)
         kind, n = self._kind(index)
+        return self._set_checked(kind, n, _is_checked(value))
+
+    def _set_checked(self, kind: str, n: int, checked: bool) -> bool:
+        """A checkbox of row kind ``kind`` (:meth:`_kind`) number ``n`` set to ``checked``."""
         if kind == "block":
             return self.set_block_enabled(n, checked)
         if kind == "strip":
