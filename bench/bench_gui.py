@@ -161,6 +161,20 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
             ms = 1000 * (time.perf_counter() - t)
             meter.doing += f"layers({type(self).__name__}) {ms:.0f}ms; "
         plot_prerender.PrerenderMixin._prerender_next = timed_layers
+        from dgcalib_gui.gui import turns
+
+        next_turn = turns.Turns._next
+
+        def timed_turn(self):
+            what = (self._chores[0] if self._chores else
+                    self._steps[0][1] if self._steps else None)
+            name = getattr(what, "__qualname__", "?").replace(".<locals>.<lambda>", "")
+            t = time.perf_counter()
+            next_turn(self)
+            ms = 1000 * (time.perf_counter() - t)
+            if ms >= 1:
+                meter.doing += f"turn {name} {ms:.0f}ms; "
+        turns.Turns._next = timed_turn
     window = MainWindow(remember_layout=False)
     window.ask_save_changes = lambda *a: "discard"
     window.show_error = lambda *a, **k: results.append(("error", a[2] if len(a) > 2 else a))
@@ -188,6 +202,15 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
         for name in ("_apply_tree_and_log", "_apply_results_panel", "_apply_plots",
                      "_apply_done", "_on_result"):
             named(window, name, name)
+        from dgcalib_gui.gui.project_tree import ProjectTreeView
+
+        for name in ("paintEvent", "doItemsLayout"):
+            def timed_tree(self, *a, _f=getattr(ProjectTreeView, name), _n=name):
+                t = time.perf_counter()
+                r = _f(self, *a)
+                meter.doing += f"tree {_n} {1000 * (time.perf_counter() - t):.0f}ms; "
+                return r
+            setattr(ProjectTreeView, name, timed_tree)
         import gc
 
         gc_start = {}

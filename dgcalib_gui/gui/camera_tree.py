@@ -43,6 +43,7 @@ from .project_tree import (
     _FLAGS_LEAF_CHECK,
     COLUMNS,
     FETCH_BATCH,
+    RESULT_FIRST_COLUMN,
     ProjectTreeModel,
     _fmt,
     _Members,
@@ -144,7 +145,7 @@ class CameraTreeMixin:
                             result.strip_index, result.block, result.camera)
             self.heading_deg = np.array([s.heading_deg for s in result.strips])
         self.result = result
-        self.refresh()
+        self.refresh(RESULT_FIRST_COLUMN)
 
     # ---- positions ------------------------------------------------------------
     @property
@@ -282,14 +283,15 @@ class CameraTreeMixin:
             self._pair_fetched[p] = n1
             self.endInsertRows()
 
-    def refresh(self) -> None:
+    def refresh(self, first_column: int = 0) -> None:
         if not self.n_cameras:
-            return super().refresh()
+            return super().refresh(first_column)
 
-        def changed(parent: QModelIndex) -> None:
+        def changed(parent: QModelIndex, first: int = first_column) -> None:
             n = self.rowCount(parent)
             if n:
-                self.dataChanged.emit(self.index(0, 0, parent), self.index(n - 1, _LAST, parent))
+                self.dataChanged.emit(self.index(0, first, parent),
+                                      self.index(n - 1, _LAST, parent))
         changed(_ROOT)
         for b in range(self.n_groups):
             changed(self.index(b, 0))
@@ -297,8 +299,8 @@ class CameraTreeMixin:
             changed(self.camera_node_index(node))
         n_s = len(self.strip_ids)
         for p, n in enumerate(self._pair_fetched):
-            if n:
-                changed(self.pair_index(p // n_s, p % n_s))
+            if n:  # image rows: from column 0 (the outlier icon)
+                changed(self.pair_index(p // n_s, p % n_s), 0)
 
     # ---- images <-> indexes -----------------------------------------------------
     def strip_of(self, index: QModelIndex) -> int | None:
@@ -392,9 +394,9 @@ class CameraTreeMixin:
         cid = self.camera_ids[c]
         return next((r for r in self.result.cameras if r.id == cid), None)
 
-    def data(self, index: QModelIndex, role: int = Role.DisplayRole):
-        if not self.n_cameras or not index.isValid():
-            return super().data(index, role)
+    def _cell(self, index: QModelIndex, role: int):
+        if not self.n_cameras:
+            return super()._cell(index, role)
         kind, n = self._kind(index)
         if kind == "camera":
             return self._camera_data(n, index.column(), role)
@@ -404,7 +406,7 @@ class CameraTreeMixin:
         if kind == "image" and role == Role.ToolTipRole:
             return (f"camera {self.camera_ids[int(self.camera_index[n])]}: "
                     + self._image_tooltip(n))
-        return super().data(index, role)
+        return super()._cell(index, role)
 
     def _camera_data(self, node: int, col: int, role: int):
         b, c = divmod(node, self.n_cameras)

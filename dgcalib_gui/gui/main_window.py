@@ -46,6 +46,7 @@ from .project_tree import ProjectTreeView
 from .result_view import residual_view_combo
 from .results_panel import LogPanel, ResultsPanel
 from .status_progress import StatusProgress
+from .turns import Turns
 from .undo import ProjectUndo, UndoTreeModel
 from .window_dialogs import WindowDialogs
 from .worker import RunOutput, TaskRunner, run
@@ -87,9 +88,9 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.runner.finished.connect(self._on_task_finished)
         self.rerun_timer = QTimer(self, singleShot=True, interval=RERUN_DELAY_MS)
         self.rerun_timer.timeout.connect(self._auto_rerun)
-        self._apply_steps: list = []
-        self._apply_timer = QTimer(self, singleShot=True, interval=0)
-        self._apply_timer.timeout.connect(self._apply_next_step)
+        self.turns = Turns(self, APPLY_STEP_GAP_MS, lambda: self.output,
+                           lambda: any(p.prerender_pending() for p in self.plots.values()))
+        self.turns.chore(Project.warm_up)  # in the first turn (start-up): PROJ's database
 
         self.angle_plot = StripSeriesPlot(("ex", "ey", "ez"), "°",
                                           "Angular differences per image (paper Fig. 5)",
@@ -191,7 +192,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         if restored:
             self.undo.restored()  # no clean state: it differs from the file
             self.setWindowModified(True)
-        self.add_recent(project.path)
+        self.turns.chore(lambda: self.add_recent(project.path))  # (a settings write: 8 ms)
         return True
 
     def _inputs(self) -> list:
@@ -207,13 +208,15 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.rerun_timer.stop()
         self.project = project
         self.output = None
+        self.turns.drop_steps()
         self._selected = None
         self.message_bar.clear()  # the previous project's messages
         self.tree_model.clear()
         self.results.clear()
         self.cameras.set_project(project)
-        for plot in self.plots.values():
-            plot.clear_data()
+        # each plot cleared in a turn of its own (5-8 ms each at 100,000 images), before
+        # any step of the new project's result
+        self.turns.chore(*(plot.clear_data for plot in self.plots.values()))
         use_mod.clear_compare(self)
         self.setWindowModified(False)
         self._update_title()
@@ -387,53 +390,45 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.output = out
         self._last_elapsed_s = out.elapsed_s
         steps = [self._apply_tree_and_log]
+        if out.loaded:  # new rows (the view lays them out in the next turn), then numbers
+            steps = [self._apply_tree_layout, self._apply_tree_and_log]
         if out.result is not None:
             steps.append(self._apply_results_panel)
         steps += [lambda: self._apply_plots("angles"), lambda: self._apply_plots("residuals"),
                   lambda: self._apply_plots("plan"), self._apply_done]
-        self._apply_steps = [(out, step) for step in steps]
-        self._apply_timer.start(0)
+        self.turns.show(out, steps)  # (after the chores of set_project, :mod:`.turns`)
 
-    @Slot()
-    def _apply_next_step(self) -> None:
-        if not self._apply_steps:
-            return
-        if any(plot.prerender_pending() for plot in self.plots.values()):
-            # a plot draws its layers a few per turn: the next step after them, so
-            # that no event-loop turn does both
-            self._apply_timer.start(APPLY_STEP_GAP_MS)
-            return
-        out, step = self._apply_steps.pop(0)
-        if out is not self.output:  # a newer output arrived: its own steps follow
-            return
-        step()
-        if self._apply_steps:
-            self._apply_timer.start(APPLY_STEP_GAP_MS)
+    def _apply_tree_layout(self) -> None:
+        """Newly read data: the tree's rows and the reading's log."""
+        out = self.output
+        obs = out.data.obs
+        self.turns.hold(self.tree, self.log)  # their paint after the view's layout
+        for line in out.data.report.lines():
+            self.log.log(line)
+        for w in out.data.report.warnings:
+            self.log.log(w, "warning")
+        self.tree_model.set_layout(self.project, obs.image_id, obs.time_s,
+                                   obs.nav_rph_rad[:, 2], out.strip_ids, out.strip_index,
+                                   obs.block, camera=obs.camera)
+        self.plan_view.set_axis_names(*self._axis_names())
+        if self.tree_model.n_groups:
+            self.tree.expandToDepth(0)  # the blocks open, their strips closed
 
     def _apply_tree_and_log(self) -> None:
         out = self.output
-        obs = out.data.obs
-        if out.loaded:
-            for line in out.data.report.lines():
-                self.log.log(line)
-            for w in out.data.report.warnings:
-                self.log.log(w, "warning")
-            self.tree_model.set_layout(self.project, obs.image_id, obs.time_s,
-                                       obs.nav_rph_rad[:, 2], out.strip_ids, out.strip_index,
-                                       obs.block, camera=obs.camera)
-            self.plan_view.set_axis_names(*self._axis_names())
-            if self.tree_model.n_groups:
-                self.tree.expandToDepth(0)  # the blocks open, their strips closed
+        self.turns.hold(self.tree, self.log)  # their paint in the next turn
         for w in out.warnings:
             self.log.log(w, "warning")
         result = out.result
         if result is not None:
             self.tree_model.set_result(result)
         self.tree.fit_columns()
+        self.tree.prefetch_visible()  # the model's share of the coming paint, in this turn
 
     def _apply_results_panel(self) -> None:
         out = self.output
         result = out.result
+        self.turns.hold(self.results, self.log)
         unmatched = (out.data.report.at_only, out.data.report.navigation_only)
         self.results.set_result(result, unmatched)
         self.cameras.set_result(result)
@@ -643,6 +638,8 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.rerun_timer.stop()
         self._rerun_pending = False
         self.runner.abandon()
+        self.turns.drop_steps()
+        self.turns.run_all()  # the chores left (the recent-files entry)
         if self.remember_layout:
             s = app_settings()
             s.setValue("main_window/geometry", self.saveGeometry())

@@ -30,9 +30,15 @@ class PrerenderMixin:
     """
 
     def _init_prerender(self) -> None:
+        from .turns import OnTime
+
         self._prerender_queue: list = []
         self._prerender_timer = QTimer(self, singleShot=True, interval=0)
         self._prerender_timer.timeout.connect(self._prerender_next)
+        # the one paint after the last layer: in a pass of its own (not after the last
+        # layers' turn), and until it is done the view still counts as pending
+        self._prerender_release = OnTime(self, self._prerender_paint)
+        self._prerender_painted = OnTime(self, lambda: None)
 
     def _layered_items(self) -> list[list]:
         """Per panel, the items drawn through layers."""
@@ -52,8 +58,9 @@ class PrerenderMixin:
         self._prerender_soon()
 
     def prerender_pending(self) -> bool:
-        """Layers still to draw before the view paints again."""
-        return bool(self._prerender_queue)
+        """Layers still to draw, or the paint after them still to come."""
+        return (bool(self._prerender_queue) or self._prerender_release.isActive()
+                or self._prerender_painted.isActive())
 
     @Slot()
     def _prerender_next(self) -> None:
@@ -68,4 +75,10 @@ class PrerenderMixin:
         if self._prerender_queue:
             self._prerender_timer.start()
         else:
-            self.setUpdatesEnabled(True)  # one paint of the whole view
+            self._prerender_release.start(0)
+
+    def _prerender_paint(self) -> None:
+        if self._prerender_queue:  # new data came meanwhile: its layers first
+            return
+        self.setUpdatesEnabled(True)  # one paint of the whole view
+        self._prerender_painted.start(0)  # (on time again only after that paint)

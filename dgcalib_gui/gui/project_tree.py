@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from PySide6.QtCore import QAbstractItemModel, QModelIndex, QObject, Qt, Signal
+from PySide6.QtCore import QAbstractItemModel, QModelIndex, QObject, QPoint, Qt, Signal
 from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QTreeView, QWidget
 
 from ..core.calibration import CalibrationResult
@@ -53,6 +53,15 @@ _FLAGS_LEAF = _FLAGS | Qt.ItemFlag.ItemNeverHasChildren
 _FLAGS_LEAF_CHECK = _FLAGS_CHECK | Qt.ItemFlag.ItemNeverHasChildren
 _RIGHT = int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
 _N_COLUMNS = len(COLUMNS)
+#: A result changes no column 0 of a block, camera or strip row (the name, the check
+#: box, the colour): its ``dataChanged`` starts at column 1. (From column 0, a tree view
+#: asks ``hasChildren`` and ``flags`` of every row again: 1000 strips, 8 ms.)
+RESULT_FIRST_COLUMN = 1
+#: The roles the tree's rows answer; any other is None at once. (A view asks about
+#: seven roles of every cell it paints: 40 rows of 6 columns, some 1700 calls.)
+PAINT_ROLES = tuple(int(r.value) for r in (
+    Role.DisplayRole, Role.CheckStateRole, Role.DecorationRole, Role.TextAlignmentRole))
+DATA_ROLES = frozenset((*PAINT_ROLES, int(Role.ToolTipRole.value)))
 
 
 def _is_checked(value) -> bool:
@@ -111,6 +120,14 @@ class ProjectTreeModel(QAbstractItemModel):
         self.block_strips: list[np.ndarray] = []
         self.block_of_strip = np.zeros(0, np.intp)
         self.strip_row = np.zeros(0, np.intp)  # row of a strip under its parent
+        # the values shown, by (internalId, row, column, role): a paint after a new
+        # result asks each visible cell for 4 roles (ProjectTreeView.prefetch_visible
+        # asks them first, in the step that shows the result); any change the model
+        # signals forgets them all
+        self._cells: dict[tuple[int, int, int, int], object] = {}
+        for signal in (self.dataChanged, self.modelReset, self.layoutChanged,
+                       self.rowsInserted, self.rowsRemoved):
+            signal.connect(self._forget_cells)
 
     # ---- filling ------------------------------------------------------------
     def set_layout(self, project: Project | None, image_id: np.ndarray, time_s: np.ndarray,
@@ -198,19 +215,25 @@ class ProjectTreeModel(QAbstractItemModel):
                             result.strip_index, result.block)
             self.heading_deg = np.array([s.heading_deg for s in result.strips])
         self.result = result
-        self.refresh()
+        self.refresh(RESULT_FIRST_COLUMN)
 
-    def refresh(self) -> None:
-        """Tell the views that every shown value may have changed."""
+    def refresh(self, first_column: int = 0) -> None:
+        """Tell the views that every shown value may have changed.
+
+        ``first_column`` (:data:`RESULT_FIRST_COLUMN` after a new result): the first
+        column that changed in the block, camera and strip rows; an image row always
+        from column 0 (its outlier icon).
+        """
         last = len(COLUMNS) - 1
         top = self.rowCount()
         if top:
-            self.dataChanged.emit(self.index(0, 0), self.index(top - 1, last))
+            self.dataChanged.emit(self.index(0, first_column), self.index(top - 1, last))
         for b in range(self.n_groups):
             parent = self.index(b, 0)
             n = self.rowCount(parent)
             if n:
-                self.dataChanged.emit(self.index(0, 0, parent), self.index(n - 1, last, parent))
+                self.dataChanged.emit(self.index(0, first_column, parent),
+                                      self.index(n - 1, last, parent))
         for s, n in enumerate(self._fetched):
             if n:
                 parent = self.strip_index_of(s)
@@ -418,8 +441,23 @@ class ProjectTreeModel(QAbstractItemModel):
         return self.set_image_checked(n, checked)
 
     def data(self, index: QModelIndex, role: int = Role.DisplayRole):
-        if not index.isValid():
+        """A cell's value, kept until the model signals a change (tooltips: asked anew)."""
+        if role not in DATA_ROLES or not index.isValid():
             return None
+        if role == Role.ToolTipRole:
+            return self._cell(index, role)
+        key = (index.internalId(), index.row(), index.column(), role)
+        cells = self._cells
+        if key in cells:
+            return cells[key]
+        value = cells[key] = self._cell(index, role)
+        return value
+
+    def _forget_cells(self, *args) -> None:
+        self._cells.clear()
+
+    def _cell(self, index: QModelIndex, role: int):
+        """The value of a valid ``index`` for one of :data:`DATA_ROLES`."""
         kind, n = self._kind(index)
         if kind == "block":
             return self._block_data(n, index.column(), role)
@@ -584,6 +622,25 @@ class ProjectTreeView(QTreeView):
         # (0.5 s for 1000 strips); fit_columns measures the first rows once
         self.header().setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
         self.header().setResizeContentsPrecision(40)
+
+    def prefetch_visible(self) -> None:
+        """Ask the model now for the values its visible rows paint (it keeps them), so
+        that the paint after a new result is not also the model's work (40 rows: 4 ms)."""
+        model = self.model()
+        if model is None:
+            return
+        width, height = self.viewport().width(), self.viewport().height()
+        header = self.header()
+        columns = [c for c in range(header.count()) if not header.isSectionHidden(c)
+                   and header.sectionViewportPosition(c) < width
+                   and header.sectionViewportPosition(c) + header.sectionSize(c) > 0]
+        index = self.indexAt(QPoint(0, 0))
+        while index.isValid() and self.visualRect(index).top() < height:
+            for c in columns:
+                cell = index.siblingAtColumn(c)
+                for role in PAINT_ROLES:
+                    model.data(cell, role)
+            index = self.indexBelow(index)
 
     def fit_columns(self) -> None:
         """Column widths from the widest texts the columns can hold (no row is measured)."""

@@ -142,6 +142,17 @@ class Project:
         self.source_sha256: str | None = None
 
     # ---- loading and saving -------------------------------------------------
+    @staticmethod
+    def warm_up() -> None:
+        """Do once what the first :meth:`load` would do cold (8 ms): PROJ opens its
+        database for the first CRS (3 ms in the calling thread), and the checks of a
+        project import their modules. (The window calls it at start-up, so that
+        opening a project does not freeze it.)"""
+        from . import odm  # noqa: F401  (the fixed formats' key checks)
+
+        parse_crs("EPSG:4326")
+        "\ufeff".encode().decode("utf-8-sig")  # its codec
+
     @classmethod
     def load(cls, path: str | os.PathLike) -> Project:
         """Read and validate a project file; :class:`InputError` on any problem."""
