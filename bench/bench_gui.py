@@ -204,13 +204,18 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
             named(window, name, name)
         from dgcalib_gui.gui.project_tree import ProjectTreeView
 
-        for name in ("paintEvent", "doItemsLayout"):
-            def timed_tree(self, *a, _f=getattr(ProjectTreeView, name), _n=name):
+        def timed_tree(name):
+            original = getattr(ProjectTreeView, name)
+
+            def wrapper(self, *a):
                 t = time.perf_counter()
-                r = _f(self, *a)
-                meter.doing += f"tree {_n} {1000 * (time.perf_counter() - t):.0f}ms; "
+                r = original(self, *a)
+                meter.doing += f"tree {name} {1000 * (time.perf_counter() - t):.0f}ms; "
                 return r
-            setattr(ProjectTreeView, name, timed_tree)
+            setattr(ProjectTreeView, name, wrapper)
+
+        for name in ("paintEvent", "doItemsLayout"):
+            timed_tree(name)
         import gc
 
         gc_start = {}
