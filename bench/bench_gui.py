@@ -19,12 +19,13 @@ window is shown at 1400x900 (offscreen platform) and a ``QTimer`` ticking every
    included; after a run longer than ``AUTO_RERUN_MAX_S`` the window does not
    rerun by itself, and the benchmark presses Run as the user would).
 
-The empty window's first paint (start-up, 40-60 ms here, the same for any project) is
+The empty window's first paint (start-up, 25-45 ms here, the same for any project) is
 left to finish before the project is opened and reported apart (``stall_startup_ms``,
 JSON). The longest gap between two ticks is the longest the event loop was blocked
-(reported in ms, the tick interval included); ``stall_open_cpu_ms`` (JSON) is the
-largest CPU time of the GUI thread between two ticks while opening: on a busy
-machine the gaps also hold the time other processes had the core. The *angle plot* column says
+(reported in ms, the tick interval included); ``stall_open_cpu_ms`` and
+``stall_toggle_cpu_ms`` (JSON) are the largest CPU times of the GUI thread between
+two ticks: on a busy machine the gaps also hold the time other processes had the
+core. The *angle plot* column says
 how Fig. 5 drew the block: ``boxes`` (the per-strip distribution view above
 ``plot_stats.DISTRIBUTION_MIN_IMAGES`` images: box plots, the points beyond
 the whiskers and the markers) or ``points``; a block above that threshold
@@ -267,7 +268,7 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
 
     # 2. strip toggles
     model = window.tree_model
-    replot, recal, stall_toggle = [], [], 0.0
+    replot, recal, stall_toggle, stall_toggle_cpu = [], [], 0.0, 0.0
     for k in range(2 * toggles):
         spin_until(lambda: not window.runner.running and not window.rerun_timer.isActive())
         n_results = len(results)
@@ -282,6 +283,7 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
         spin_until(result_after(n_results))
         recal.append(settle() - t)
         stall_toggle = max(stall_toggle, meter.max_gap)
+        stall_toggle_cpu = max(stall_toggle_cpu, meter.max_cpu)
     meter.timer.stop()
     if stalls:
         for gap, what in sorted(meter.gaps, reverse=True)[:12]:
@@ -308,6 +310,7 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
         "toggle_replot_median_ms": 1000 * statistics.median(replot),
         "toggle_result_ms": 1000 * max(recal),
         "stall_toggle_ms": 1000 * stall_toggle,
+        "stall_toggle_cpu_ms": 1000 * stall_toggle_cpu,
         "angle_plot": view,
     }
 

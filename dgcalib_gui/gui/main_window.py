@@ -402,7 +402,8 @@ class MainWindow(WindowDialogs, QMainWindow):
         """Newly read data: the tree's rows and the reading's log."""
         out = self.output
         obs = out.data.obs
-        self.turns.hold(self.tree, self.log)  # their paint after the view's layout
+        self.turns.hold(self.log)
+        self.turns.hold_over(self.tree)  # one paint, after the layout and with the numbers
         for line in out.data.report.lines():
             self.log.log(line)
         for w in out.data.report.warnings:

@@ -77,6 +77,7 @@ class Turns(QObject):
         self._steps: list[tuple[object, Callable[[], None]]] = []
         self._timer = OnTime(self, self._next)
         self._held: list[QWidget] = []
+        self._held_over: list[QWidget] = []  # held until after the next step
         self._release = OnTime(self, self._paint_held)
         self._painted = OnTime(self, lambda: None)  # active: the held paint still to come
 
@@ -93,9 +94,21 @@ class Turns(QObject):
     def drop_steps(self) -> None:
         """Forget the steps still pending (another project); the chores stay."""
         self._steps = []
+        if self._held_over:  # no step will release them
+            self._held.extend(self._held_over)
+            self._held_over = []
+            self._release.start(self.gap_ms)
 
     def pending(self) -> bool:
         return bool(self._chores or self._steps)
+
+    def hold_over(self, *widgets: QWidget) -> None:
+        """As :meth:`hold`, and through the next step too: the tree's new rows paint
+        once, with the result's numbers (and kept cells), not first without them."""
+        for widget in widgets:
+            if widget.updatesEnabled():
+                widget.setUpdatesEnabled(False)
+                self._held_over.append(widget)
 
     def hold(self, *widgets: QWidget) -> None:
         """No paint of ``widgets`` for ``gap_ms``: not in this turn, nor in the next
@@ -130,6 +143,9 @@ class Turns(QObject):
             output, step = self._steps.pop(0)
             if output is self._current():
                 step()
+        self._held.extend(self._held_over)
+        self._held_over = []
+        self._paint_held()
 
     def _wake(self) -> None:
         if not self._timer.isActive():
@@ -142,10 +158,14 @@ class Turns(QObject):
         if self._chores:
             self._chores.pop(0)()
         elif self._steps:
+            over, self._held_over = self._held_over, []
             output, step = self._steps.pop(0)
             if output is self._current():
                 step()
             else:  # a stale output's steps: none of them is shown
                 self._steps = []
+            self._held.extend(over)  # (re-enabled with the step's own)
+            if self._held:
+                self._release.start(self.gap_ms)
         if self.pending():
             self._timer.start(self.gap_ms)

@@ -25,6 +25,7 @@ import atexit
 import concurrent.futures
 import multiprocessing
 import os
+import sys
 import threading
 import time
 import traceback
@@ -101,6 +102,26 @@ class RunOutput:
 PROCESS_READ_MIN_BYTES = 2_000_000
 _pool: concurrent.futures.ProcessPoolExecutor | None = None
 _pool_lock = threading.Lock()
+#: The niceness added to the worker thread and the helper process: on a machine with
+#: fewer cores than busy threads, the GUI thread gets the core first (on two cores a
+#: calibration, the helper's reading and the GUI thread took turns, and the window
+#: stood still 30-40 ms at a time without running).
+BACKGROUND_NICENESS = 5
+
+
+def background_priority() -> None:
+    """Lower the calling thread's priority by :data:`BACKGROUND_NICENESS` (Linux: a
+    thread's own niceness; elsewhere nothing). Only ever lowered: never an error."""
+    setpriority = getattr(os, "setpriority", None)
+    native_id = getattr(threading, "get_native_id", None)
+    if setpriority is None or native_id is None or not sys.platform.startswith("linux"):
+        return
+    try:
+        tid = native_id()
+        setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid)
+                    + BACKGROUND_NICENESS)
+    except OSError:
+        pass
 
 
 def _read_pool() -> concurrent.futures.ProcessPoolExecutor:
@@ -109,7 +130,8 @@ def _read_pool() -> concurrent.futures.ProcessPoolExecutor:
         if _pool is None:
             ctx = multiprocessing.get_context("forkserver")
             ctx.set_forkserver_preload(["dgcalib_gui.io.loader"])
-            _pool = concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx)
+            _pool = concurrent.futures.ProcessPoolExecutor(
+                1, mp_context=ctx, initializer=background_priority)
         return _pool
 
 
@@ -250,6 +272,7 @@ class _Task:
         self.signals = signals
 
     def run(self) -> None:  # worker thread
+        background_priority()
         try:
             out = self.fn(*self.args, state=self.state, **self.kwargs)
         except Cancelled:
