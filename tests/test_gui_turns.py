@@ -3,6 +3,9 @@ turns, held paints, late timers; what the window defers when it opens a project.
 
 from __future__ import annotations
 
+import os
+import sys
+import threading
 import time
 
 import pytest
@@ -229,3 +232,24 @@ def test_a_new_result_signals_strip_rows_from_column_1_and_image_rows_from_0(
     model.set_result(window.output.result)
     assert (True, 0, 5) in ranges  # the images: their outlier icon in column 0
     assert all(first == 1 for in_strip, first, _ in ranges if not in_strip)
+
+
+# ---- the background work yields the core to the GUI thread ------------------------------
+@pytest.mark.skipif(not hasattr(os, "setpriority") or not sys.platform.startswith("linux"),
+                    reason="a thread's own niceness: Linux")
+def test_the_worker_thread_and_the_reading_process_run_at_a_lower_priority(qtbot):
+    from dgcalib_gui.gui import worker
+
+    def niceness(state=None):
+        return os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+
+    gui = niceness()
+    runner = worker.TaskRunner()
+    got = []
+    runner.resultReady.connect(got.append)
+    runner.start(niceness)
+    qtbot.waitUntil(lambda: bool(got), timeout=TIMEOUT)
+    assert got == [min(gui + worker.BACKGROUND_NICENESS, 19)]
+    assert niceness() == gui  # the GUI thread's own is unchanged
+    helper = worker._read_pool().submit(os.getpriority, os.PRIO_PROCESS, 0).result(60)
+    assert helper == min(gui + worker.BACKGROUND_NICENESS, 19)
