@@ -203,7 +203,7 @@ def measure(project: Path, toggles: int = 3, stalls: bool = False) -> dict:
         for name in ("_apply_tree_and_log", "_apply_results_panel", "_apply_plots",
                      "_apply_done", "_on_result"):
             named(window, name, name)
-        from dgcalib_gui.gui.project_tree import ProjectTreeView
+        from dgcalib_gui.gui.tree_view import ProjectTreeView
 
         def timed_tree(name):
             original = getattr(ProjectTreeView, name)

@@ -42,10 +42,10 @@ from .data_safety import DataSafety
 from .message_bar import MessageBar, above
 from .plots import PlanView, StripSeriesPlot
 from .preferences import app_settings
-from .project_tree import ProjectTreeView
 from .result_view import residual_view_combo
 from .results_panel import LogPanel, ResultsPanel
 from .status_progress import StatusProgress
+from .tree_view import ProjectTreeView
 from .turns import Turns
 from .undo import ProjectUndo, UndoTreeModel
 from .window_dialogs import WindowDialogs
