@@ -136,6 +136,14 @@ def test_a_forced_in_outlier_has_its_own_marker(qtbot, window):
     assert c["outliers"] == (3,) and c["forced"] == (1,) and c["used"] == (124,)
     index = model.index_of_image(i, 1)
     assert index.data() == "forced in"
+    # the tree's icon: the plots' open green diamond, not the outlier's red disc
+    from dgcalib_gui.gui.colors import forced_icon, outlier_icon
+
+    deco = Qt.ItemDataRole.DecorationRole
+    assert model.index_of_image(i, 0).data(deco).cacheKey() == forced_icon().cacheKey()
+    other = int(np.flatnonzero(res.outlier & ~res.included)[0])
+    assert model.index_of_image(other, 0).data(deco).cacheKey() == outlier_icon().cacheKey()
+    assert forced_icon().cacheKey() != outlier_icon().cacheKey()
     assert "forced in (images.include): used" in index.data(Qt.ItemDataRole.ToolTipRole)
     # every status word fits its column (no "outlier, forc...")
     fm = window.tree.fontMetrics()

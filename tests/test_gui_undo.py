@@ -276,7 +276,8 @@ def test_strip_menu_actions_one_command_each(env, win):
     r3 = rerun(w, action.trigger)
     assert sorted(w.project.images["exclude"]) == sorted(r2.image_id[flagged].astype(str))
     assert stack.count() == 2
-    assert stack.text(1) == f"Exclude {flagged.size} outliers of strip {sid}"
+    assert stack.text(1) == (f"Exclude 1 outlier of strip {sid}" if flagged.size == 1 else
+                             f"Exclude {flagged.size} outliers of strip {sid}")
     assert np.array_equal(r3.excluded, np.isin(np.arange(r0.outlier.size), flagged))
     assert not find_action(strip_menu(w, s), "strip_exclude_outliers").isEnabled()
     # two steps back at once (the history view does this): the result as opened
@@ -308,6 +309,14 @@ def test_strip_table_menu(env, win):
     w.results.table.clearSelection()
     trigger(strip_table_menu(w, table_model.index(row, 0)), "table_copy")
     assert QApplication.clipboard().text().startswith("Strip")
+    # a click on one cell selects its row (a strip): Copy copies the whole row
+    table = w.results.table
+    table.setCurrentIndex(table.model().index(row, 2))
+    trigger(strip_table_menu(w, table_model.index(row, 2)), "table_copy")
+    header, line = QApplication.clipboard().text().split("\n")
+    n_columns = table.model().columnCount()
+    assert len(header.split("\t")) == len(line.split("\t")) == n_columns
+    assert line.split("\t")[0] == str(table.model().index(row, 0).data())
     assert_same(rerun(w, w.undo.stack.undo), r0)
 
 

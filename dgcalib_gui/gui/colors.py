@@ -14,6 +14,8 @@ _PALETTE = (
 )
 OUTLIER_COLOR = "#E41A1C"
 EXCLUDED_COLOR = "#9E9E9E"
+#: Outliers forced into their strip's estimate (``images.include``): an open green diamond.
+FORCED_COLOR = "#1B9E3A"
 BLOCK_COLOR = "#202020"
 SELECTED_COLOR = "#FF00FF"
 
@@ -43,6 +45,20 @@ def _swatch(rgb: str) -> QIcon:
 
 def strip_icon(i: int) -> QIcon:
     return _swatch(strip_color(i).name())
+
+
+@lru_cache(maxsize=1)
+def forced_icon() -> QIcon:
+    """An open green diamond: an outlier forced in (the plots' marker)."""
+    pm = QPixmap(14, 14)
+    pm.fill(Qt.GlobalColor.transparent)
+    p = QPainter(pm)
+    p.setRenderHint(QPainter.RenderHint.Antialiasing)
+    p.setPen(QPen(QColor(FORCED_COLOR), 2))
+    p.setBrush(Qt.BrushStyle.NoBrush)
+    p.drawPolygon([QPointF(7, 1.5), QPointF(12.5, 7), QPointF(7, 12.5), QPointF(1.5, 7)])
+    p.end()
+    return QIcon(pm)
 
 
 @lru_cache(maxsize=1)

@@ -122,14 +122,14 @@ def strip_menu(window: MainWindow, s: int, parent: QWidget | None = None,
          lambda: model.set_strip_enabled(s, not on),
          tip="In or out of the block estimate (strips.disabled)")
     only = {int(t): int(t) == s for t in group}
-    _add(menu, "strip_only", "Only this strip",
+    _add(menu, "strip_only", "Only this strip" + (" of its block" if model.n_groups else ""),
          lambda: undo.set_strips(only, f"Only strip {sid}"),
          any(model.strip_enabled(t) != v for t, v in only.items()),
          "Disable every other strip" + (" of its block" if model.n_groups else ""))
     outliers = strip_outliers(window, s)
     _add(menu, "strip_exclude_outliers", f"Exclude outliers of this strip ({outliers.size})",
          lambda: undo.set_images(outliers, "exclude",
-                                 f"Exclude {outliers.size} outliers of strip {sid}"),
+                                 f"Exclude {_count(outliers.size, 'outlier')} of strip {sid}"),
          outliers.size > 0,
          "Exclude the images the rule rejects (not those forced in): they stay out "
          "whatever the rule says later")
@@ -192,6 +192,11 @@ def tree_menu(window: MainWindow, index: QModelIndex) -> QMenu | None:
     if s is not None:
         return strip_menu(window, s, window.tree)
     return block_menu(window, index.row(), window.tree)
+
+
+def _count(n: int, noun: str) -> str:
+    """``"1 outlier"``, ``"3 outliers"``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def strip_table_menu(window: MainWindow, index: QModelIndex) -> QMenu | None:

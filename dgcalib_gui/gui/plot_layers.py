@@ -25,11 +25,16 @@ from PySide6.QtCore import QLineF, QPoint, QPointF, QRectF, Qt
 from PySide6.QtGui import QColor, QPainter
 from PySide6.QtWidgets import QSizePolicy
 
-from .colors import EXCLUDED_COLOR, OUTLIER_COLOR, SELECTED_COLOR, n_colors, strip_color
+from .colors import (
+    EXCLUDED_COLOR,
+    FORCED_COLOR,
+    OUTLIER_COLOR,
+    SELECTED_COLOR,
+    n_colors,
+    strip_color,
+)
 from .plot_items import StyledPoints, _ArrayItem
 
-#: Outliers forced into their strip's estimate (``images.include``): an open green diamond.
-FORCED_COLOR = "#1B9E3A"
 #: Alpha of a marker or box of a strip that is off.
 FADED_ALPHA = 50
 #: Alpha of a box's fill.

@@ -26,7 +26,7 @@ from PySide6.QtCore import QAbstractItemModel, QModelIndex, QObject, Qt, Signal
 from ..core.calibration import CalibrationResult
 from ..core.strips import compass, flight_direction_deg, mean_heading_deg
 from ..io.project import Project
-from .colors import excluded_icon, outlier_icon, strip_icon
+from .colors import excluded_icon, forced_icon, outlier_icon, strip_icon
 
 COLUMNS = ("Strip / image", "Images", "Dir", "ex [°]", "ey [°]", "ez [°]")
 FETCH_BATCH = 1000
@@ -580,10 +580,11 @@ class ProjectTreeModel(QAbstractItemModel):
         if role == Role.CheckStateRole and col == 0 and self.project is not None:
             return Qt.CheckState.Checked if self.image_checked(i) else Qt.CheckState.Unchecked
         if role == Role.DecorationRole and col == 0:
-            if self.project and self.project.image_override(self.image_id[i]) == "exclude":
+            override = self.project.image_override(self.image_id[i]) if self.project else None
+            if override == "exclude":
                 return excluded_icon()
             if self.is_outlier(i):
-                return outlier_icon()
+                return forced_icon() if override == "include" else outlier_icon()
             return None
         if role == Role.TextAlignmentRole and col >= 3:
             return _RIGHT

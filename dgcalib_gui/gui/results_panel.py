@@ -198,14 +198,16 @@ class StripTableModel(QAbstractTableModel):
 
 
 class CopyableTableView(QTableView):
-    """A sortable table; Ctrl+C copies the selected cells as tab-separated text."""
+    """A sortable table of records (a row each); Ctrl+C copies the selected rows as
+    tab-separated text."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setSortingEnabled(True)
         self.setAlternatingRowColors(True)
         self.setSelectionMode(QAbstractItemView.SelectionMode.ExtendedSelection)
-        self.verticalHeader().setVisible(False)
+        self.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)  # a row:
+        self.verticalHeader().setVisible(False)  # a strip; Copy copies whole rows
         self.verticalHeader().setDefaultSectionSize(22)
         # sized once per fill from the first rows (ResizeToContents would measure
         # every row on each change: slow for a 1000-strip table)
