@@ -253,3 +253,22 @@ def test_the_worker_thread_and_the_reading_process_run_at_a_lower_priority(qtbot
     assert niceness() == gui  # the GUI thread's own is unchanged
     helper = worker._read_pool().submit(os.getpriority, os.PRIO_PROCESS, 0).result(60)
     assert helper == min(gui + worker.BACKGROUND_NICENESS, 19)
+
+
+def test_a_step_that_raises_does_not_stop_the_others(qtbot, owner, monkeypatch):
+    import sys as _sys
+
+    from dgcalib_gui.gui.turns import Turns
+
+    done: list[str] = []
+    reported = []
+    monkeypatch.setattr(_sys, "excepthook", lambda *exc: reported.append(exc[0]))
+
+    def broken():
+        done.append("broken")
+        raise RuntimeError("a bug in a step")
+
+    turns = Turns(owner, 1, lambda: "a", lambda: False)
+    turns.show("a", [broken, lambda: done.append("next")])
+    qtbot.waitUntil(lambda: not turns.pending(), timeout=TIMEOUT)
+    assert done == ["broken", "next"] and reported == [RuntimeError]

@@ -155,17 +155,21 @@ class Turns(QObject):
         if self._busy() or self._painting():  # the layers, the held paint: not with a step
             self._timer.start(self.gap_ms)
             return
-        if self._chores:
-            self._chores.pop(0)()
-        elif self._steps:
-            over, self._held_over = self._held_over, []
-            output, step = self._steps.pop(0)
-            if output is self._current():
-                step()
-            else:  # a stale output's steps: none of them is shown
-                self._steps = []
-            self._held.extend(over)  # (re-enabled with the step's own)
-            if self._held:
-                self._release.start(self.gap_ms)
-        if self.pending():
-            self._timer.start(self.gap_ms)
+        try:
+            if self._chores:
+                self._chores.pop(0)()
+            elif self._steps:
+                over, self._held_over = self._held_over, []
+                try:
+                    output, step = self._steps.pop(0)
+                    if output is self._current():
+                        step()
+                    else:  # a stale output's steps: none of them is shown
+                        self._steps = []
+                finally:
+                    self._held.extend(over)  # (re-enabled with the step's own)
+                    if self._held:
+                        self._release.start(self.gap_ms)
+        finally:  # (a step that raised: the error is reported, the others still run)
+            if self.pending():
+                self._timer.start(self.gap_ms)
