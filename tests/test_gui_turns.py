@@ -243,7 +243,8 @@ def test_the_worker_thread_and_the_reading_process_run_at_a_lower_priority(qtbot
     def niceness(state=None):
         return os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
 
-    gui = niceness()
+    gui = os.getpriority(os.PRIO_PROCESS, os.getpid())  # the main thread's
+    assert niceness() == gui
     runner = worker.TaskRunner()
     got = []
     runner.resultReady.connect(got.append)
@@ -253,6 +254,23 @@ def test_the_worker_thread_and_the_reading_process_run_at_a_lower_priority(qtbot
     assert niceness() == gui  # the GUI thread's own is unchanged
     helper = worker._read_pool().submit(os.getpriority, os.PRIO_PROCESS, 0).result(60)
     assert helper == min(gui + worker.BACKGROUND_NICENESS, 19)
+    # a second task's thread: the same, not lowered twice (nor a helper process
+    # started from a worker thread)
+    got.clear()
+    runner.start(niceness)
+    qtbot.waitUntil(lambda: bool(got), timeout=TIMEOUT)
+    assert got == [min(gui + worker.BACKGROUND_NICENESS, 19)]
+    worker._drop_pool(wait=True)
+    from multiprocessing import forkserver
+
+    if hasattr(forkserver._forkserver, "_stop"):  # the fork server too: started anew
+        forkserver._forkserver._stop()  # below, from a worker thread
+    started = []
+    runner.resultReady.connect(started.append)
+    runner.start(lambda state: worker._read_pool().submit(
+        os.getpriority, os.PRIO_PROCESS, 0).result(60))
+    qtbot.waitUntil(lambda: bool(started), timeout=60000)
+    assert started[-1] == min(gui + worker.BACKGROUND_NICENESS, 19)
 
 
 def test_a_step_that_raises_does_not_stop_the_others(qtbot, owner, monkeypatch):

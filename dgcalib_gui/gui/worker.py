@@ -109,17 +109,29 @@ _pool_lock = threading.Lock()
 BACKGROUND_NICENESS = 5
 
 
-def background_priority() -> None:
-    """Lower the calling thread's priority by :data:`BACKGROUND_NICENESS` (Linux: a
-    thread's own niceness; elsewhere nothing). Only ever lowered: never an error."""
-    setpriority = getattr(os, "setpriority", None)
-    native_id = getattr(threading, "get_native_id", None)
-    if setpriority is None or native_id is None or not sys.platform.startswith("linux"):
+def background_niceness() -> int | None:
+    """The niceness of the background work: the main (GUI) thread's plus
+    :data:`BACKGROUND_NICENESS` (None where a thread has no niceness of its own)."""
+    if not sys.platform.startswith("linux") or not hasattr(os, "setpriority"):
+        return None
+    try:  # (on Linux the process id is the main thread's own)
+        return min(os.getpriority(os.PRIO_PROCESS, os.getpid()) + BACKGROUND_NICENESS, 19)
+    except OSError:
+        return None
+
+
+def background_priority(niceness: int | None = None) -> None:
+    """Give the calling thread the niceness ``niceness`` (default
+    :func:`background_niceness`) when its own is lower: only ever lowered (a helper
+    process forked from a worker thread already has it), never an error."""
+    if niceness is None:
+        niceness = background_niceness()
+    if niceness is None:
         return
     try:
-        tid = native_id()
-        setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid)
-                    + BACKGROUND_NICENESS)
+        tid = threading.get_native_id()
+        if os.getpriority(os.PRIO_PROCESS, tid) < niceness:
+            os.setpriority(os.PRIO_PROCESS, tid, niceness)
     except OSError:
         pass
 
@@ -130,8 +142,9 @@ def _read_pool() -> concurrent.futures.ProcessPoolExecutor:
         if _pool is None:
             ctx = multiprocessing.get_context("forkserver")
             ctx.set_forkserver_preload(["dgcalib_gui.io.loader"])
-            _pool = concurrent.futures.ProcessPoolExecutor(
-                1, mp_context=ctx, initializer=background_priority)
+            _pool = concurrent.futures.ProcessPoolExecutor(  # (the GUI's niceness + 5, not
+                1, mp_context=ctx, initializer=background_priority,  # that of the thread
+                initargs=(background_niceness(),))  # that starts it)
         return _pool
 
 
