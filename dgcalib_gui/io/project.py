@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import json
 import os
 from pathlib import Path
 from typing import Any
@@ -24,7 +23,7 @@ from ..core.geometry import FrameSettings
 from ..core.rotations import is_rotation, rounding_hint
 from ..core.system import SystemSettings
 from ..errors import InputError
-from . import formats, schema, strict_json, units
+from . import formats, json_layout, schema, strict_json, units
 from .atomic import atomic_write_text
 from .input_files import decode_utf8, read_bytes
 from .project_drone import drone_keys, implied_mounting
@@ -170,7 +169,9 @@ class Project:
         return project
 
     def to_json(self) -> str:
-        return json.dumps(self.data, indent=2, ensure_ascii=False) + "\n"
+        """The file's text: two-space JSON, short number lists and matrix rows on one
+        line (:mod:`.json_layout`)."""
+        return json_layout.dumps(self.data) + "\n"
 
     def save(self, path: str | os.PathLike | None = None) -> None:
         """Write the project atomically (to ``path``, or where it was read)."""
