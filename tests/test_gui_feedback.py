@@ -136,7 +136,8 @@ def test_export_lists_exactly_the_files_written_and_opens_their_folder(env):
     assert timer is not None and timer.isActive()  # a success goes by itself
     assert feedback.last_folder("calibration") == folder
 
-    # again into the same folder: the summary and the plots exist, asked before replacing
+    # again into the same folder: the JSON, the summary and the plots exist, asked before
+    # replacing (by the window, after the output policy: the file dialog does not ask)
     before = {n: (folder / n).stat().st_mtime_ns for n in want}
     asked = []
     orig = feedback.ask_replace
@@ -145,7 +146,7 @@ def test_export_lists_exactly_the_files_written_and_opens_their_folder(env):
         w.actions_["export"].trigger()
     finally:
         feedback.ask_replace = orig
-    assert [sorted(p.name for p in a) for a in asked] == [sorted(want - {"out.calibration.json"})]
+    assert [sorted(p.name for p in a) for a in asked] == [sorted(want)]
     assert {n: (folder / n).stat().st_mtime_ns for n in want} == before  # nothing rewritten
     # and the dialog started in the folder of the last calibration export
     assert Path(env.asked[-1][1]).parent == folder

@@ -266,6 +266,78 @@ def test_input_file_changed_on_disk_offers_reload(qtbot, window, dialogs, projec
     assert window.project.strips["disabled"] == ["1"] and window.isWindowModified()
 
 
+def _compare_with_a_file(window: MainWindow, monkeypatch, path: Path) -> list:
+    """Calibration > Compare with ``path`` (the current result, ex moved by 0.01 deg);
+    the tables shown recorded as (the window's output then, the comparison)."""
+    from dgcalib_gui.io.calibration_file import calibration_to_dict, write_calibration
+
+    out = window.output
+    calib = calibration_to_dict(out.result, window.project.settings(), "other",
+                                (out.data.report.at_only, out.data.report.navigation_only))
+    calib["boresight"]["ex_deg"] += 0.01
+    write_calibration(path, calib)
+    monkeypatch.setattr(MainWindow, "ask_calibration_path",
+                        classmethod(lambda cls, parent, folder: str(path)))
+    shown: list = []
+    monkeypatch.setattr(MainWindow, "show_comparison", classmethod(
+        lambda cls, parent, title, cmp, paths: shown.append((parent.output, cmp))))
+    window.actions_["compare"].trigger()
+    assert len(shown) == 1 and window.angle_plot.compare_lines[0].isVisible()
+    return shown
+
+
+def _reload_at_file(qtbot, window, dialogs, project_path):
+    dialogs["answers"]["reload"] = True
+    at = project_path.with_name("at_eo.txt")
+    lines = at.read_text().splitlines()
+    with qtbot.waitSignal(window.resultApplied, timeout=TIMEOUT) as blocker:
+        at.write_text("\n".join(lines[:-1]) + "\n")  # one image fewer
+    assert blocker.args[0].data.report.n_at == len(lines) - 2
+    return blocker.args[0]
+
+
+@pytest.mark.parametrize("which", ["input file", "project file"])
+def test_a_comparison_is_kept_over_a_reload(qtbot, window, dialogs, project_path, monkeypatch,
+                                            which):
+    open_and_run(qtbot, window, project_path)
+    other = project_path.with_name("other.calibration.json")
+    shown = _compare_with_a_file(window, monkeypatch, other)
+    if which == "input file":
+        new = _reload_at_file(qtbot, window, dialogs, project_path)
+    else:
+        dialogs["answers"]["reload"] = True
+        d = json.loads(project_path.read_text())
+        d["strips"]["disabled"] = ["6"]
+        with qtbot.waitSignal(window.resultApplied, timeout=TIMEOUT) as blocker:
+            project_path.write_text(json.dumps(d, indent=2) + "\n")
+        new = blocker.args[0]
+    # compared again, against the new result: the table, the overlay, Clear Compare
+    assert len(shown) == 2 and shown[1][0] is new and new is window.output
+    assert window.angle_plot.compare_lines[0].isVisible()
+    assert window.actions_["clear_compare"].isEnabled() and window.compare_path == other
+    assert f"{other} compared again with the reloaded result" in window.log.toPlainText()
+    assert not any("comparison with" in t for t in window.message_bar.texts())
+    window.actions_["clear_compare"].trigger()  # and it still clears
+    assert window.compare_path is None
+    assert not any(item.isVisible() for item in window.angle_plot.compare_lines)
+
+
+def test_a_comparison_whose_file_is_gone_is_closed_with_a_message(qtbot, window, dialogs,
+                                                                  project_path, monkeypatch):
+    open_and_run(qtbot, window, project_path)
+    other = project_path.with_name("other.calibration.json")
+    shown = _compare_with_a_file(window, monkeypatch, other)
+    other.unlink()
+    _reload_at_file(qtbot, window, dialogs, project_path)
+    assert len(shown) == 1  # not compared again
+    said = [t for t in window.message_bar.texts() if "comparison with" in t]
+    assert len(said) == 1 and said[0].startswith(
+        f"Compare: the comparison with {other} was closed: cannot read it after the reload")
+    assert "\n" not in said[0]
+    assert not any(item.isVisible() for item in window.angle_plot.compare_lines)
+    assert not window.actions_["clear_compare"].isEnabled()
+
+
 def test_own_save_is_not_reported_as_a_change(qtbot, window, dialogs, project_path):
     open_and_run(qtbot, window, project_path)
     uncheck_strip(qtbot, window)

@@ -19,6 +19,7 @@ from PySide6.QtWidgets import QMessageBox, QPushButton, QWidget
 from ..errors import InputError
 from ..io.project import Project
 from . import feedback
+from . import use_calibration as use_mod
 from .file_watch import (
     ProjectFileWatcher,
     RelocateDialog,
@@ -167,15 +168,19 @@ class DataSafety(QObject):
                 window.show_input_error(exc)
                 return
             self.recovery.remove(project.path)
+            compared = window.compare_path  # compared again with the new result
             window.set_project(fresh, run_calibration=window.output is not None
                                and window.output.result is not None)
             feedback.show_reloaded(window, paths, reloaded=True)
+            use_mod.keep_compare(window, compared)
             return
         # an input file: read the data again, keeping the project as edited
         run = window.output is not None and window.output.result is not None
+        compared = window.compare_path
         window.set_project(project, run_calibration=run)
         window.setWindowModified(unsaved)
         feedback.show_reloaded(window, paths, reloaded=True)
+        use_mod.keep_compare(window, compared)
 
     def _log_recovery_error(self) -> None:
         if self.recovery.last_error:

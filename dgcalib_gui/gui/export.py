@@ -81,6 +81,31 @@ def export_calibration(json_path: str | Path, result: CalibrationResult,
     return written
 
 
+def confirm_outputs(w: MainWindow, paths, title: str, kind: str | None) -> bool:
+    """Before writing ``paths`` (the file chosen and those written beside it): True to go on.
+
+    The output policy first (io/atomic.py: never an input of the open project, also
+    through a symbolic or hard link; regular and writable files only): a refused file
+    is said in the bar, with the same one line as the write would give, and nothing
+    is asked. Then the files that exist already are replaced only when the user
+    agrees (the file dialog does not ask: :meth:`WindowDialogs.ask_save_path`).
+    """
+    paths = list(dict.fromkeys(Path(p) for p in paths))
+    for p in paths:
+        try:
+            atomic.output_target(p)
+        except InputError as exc:
+            feedback.show_problem(w, title, str(exc),
+                                  feedback.export_key(kind) if kind else None)
+            return False
+    existing = [p for p in paths if p.exists()]
+    if existing and not feedback.ask_replace(w, existing):
+        w.log.log("export cancelled: " + ", ".join(str(p) for p in existing)
+                  + " exist(s) already", "warning")
+        return False
+    return True
+
+
 #: Said in the file dialog's title: what Export Calibration writes besides the JSON.
 CALIBRATION_EXTRAS = ("also writes NAME.summary.txt and the plots NAME_angles.png, "
                       "NAME_residuals.png, NAME_plan.png beside it")
@@ -90,7 +115,9 @@ def export_calibration_interactive(w: MainWindow) -> list[Path] | None:
     """File > Export Calibration: ask for the JSON path, write it all, list the files.
 
     The summary and the plots go beside the JSON, named after it (the dialog's title
-    says so); any of them that exists already is replaced only when the user agrees.
+    says so); an input of the project among them is refused before anything is asked
+    (:func:`confirm_outputs`), and any that exists already is replaced only when the
+    user agrees.
     """
     out = w.output
     if out is None or out.result is None:
@@ -103,9 +130,8 @@ def export_calibration_interactive(w: MainWindow) -> list[Path] | None:
                            "Calibration (*.json);;All (*)")
     if not path:
         return None
-    extras = [f for f in calibration_outputs(path, w.plots, "png")[1:] if f.exists()]
-    if extras and not feedback.ask_replace(w, extras):
-        w.log.log("export cancelled: the summary or plots exist already", "warning")
+    if not confirm_outputs(w, calibration_outputs(path, w.plots, "png"),
+                           "Cannot export the calibration", "calibration"):
         return None
     try:
         written = export_calibration(
@@ -133,8 +159,8 @@ def export_plots_interactive(w: MainWindow) -> list[Path] | None:
         return None
     fmt = "svg" if path.lower().endswith(".svg") else "png"
     base = Path(path).with_suffix("")
-    existing = [f for f in plot_outputs(base, w.plots, fmt) if f.exists()]
-    if existing and not feedback.ask_replace(w, existing):
+    if not confirm_outputs(w, plot_outputs(base, w.plots, fmt), "Cannot export the plots",
+                           "plots"):
         return None
     try:
         written = export_plots(base, w.plots, fmt)

@@ -198,11 +198,12 @@ def show_missing(w: MainWindow, missing: list, relocate: Callable[[], object]) -
 
 # ---- a question before writing files the user did not name -------------------------
 def ask_replace(parent: QWidget, paths: list[Path]) -> bool:
-    """True to replace ``paths`` (files written beside the one the user chose)."""
+    """True to replace ``paths`` (the file the user chose and those written beside it:
+    the file dialog does not ask, the policy's refusals come first)."""
     names = "\n".join(str(p) for p in paths)
     answer = QMessageBox.question(
         parent, "Replace files?",
-        f"The export also writes these files, which exist already:\n{names}\n\nReplace them?",
+        f"These files exist already and would be written:\n{names}\n\nReplace them?",
         QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.Cancel,
         QMessageBox.StandardButton.Cancel)
     return answer == QMessageBox.StandardButton.Yes

@@ -78,6 +78,8 @@ class MainWindow(WindowDialogs, QMainWindow):
         self._rerun_pending = False
         self._last_elapsed_s = 0.0
         self._selected: int | None = None
+        self.compare_path: Path | None = None  # the file compared with (use_calibration.py)
+        self.compare_pending: Path | None = None  # kept over a reload, compared again
 
         self.runner = TaskRunner(self)
         self.runner.started.connect(self._on_task_started)
@@ -217,7 +219,7 @@ class MainWindow(WindowDialogs, QMainWindow):
         # each plot cleared in a turn of its own (5-8 ms each at 100,000 images), before
         # any step of the new project's result
         self.turns.chore(*(plot.clear_data for plot in self.plots.values()))
-        use_mod.clear_compare(self)
+        use_mod.clear_compare(self, close_table=True)  # a reload keeps it: data_safety.py
         self.setWindowModified(False)
         self._update_title()
         self.log.log(f"project: {project.name} ({project.path})")
@@ -263,6 +265,17 @@ class MainWindow(WindowDialogs, QMainWindow):
             return False
         if not path.endswith(PROJECT_SUFFIX):
             path += PROJECT_SUFFIX
+        # the dialog does not ask "replace?": an input is refused first, then asked
+        try:
+            atomic.output_target(path, allow=self.project.path)
+        except InputError as exc:
+            self.show_error(self, "Cannot save", str(exc))
+            self.log.log(f"cannot save: {exc}", "error")
+            return False
+        same = self.project.path is not None and Path(path).exists() and \
+            Path(path).resolve() == Path(self.project.path).resolve()
+        if Path(path).exists() and not same and not feedback.ask_replace(self, [Path(path)]):
+            return False
         return self._save_to(path)
 
     def _save_to(self, path: str | None) -> bool:
@@ -358,6 +371,7 @@ class MainWindow(WindowDialogs, QMainWindow):
 
     @Slot(object, str)
     def _on_error(self, exc: object, tb: str) -> None:
+        use_mod.compare_failed(self)
         if isinstance(exc, InputError):
             self.show_input_error(exc)
         elif isinstance(exc, ImplausibleInput):
@@ -454,6 +468,7 @@ class MainWindow(WindowDialogs, QMainWindow):
             for plot in self.plots.values():
                 plot.select_image(self._selected)
         feedback.show_run_warnings(self, self.output)
+        use_mod.reapply_compare(self)  # a comparison kept over a reload
         self.resultApplied.emit(self.output)
 
     def _axis_names(self) -> tuple[str, str]:

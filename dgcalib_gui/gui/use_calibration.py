@@ -32,6 +32,7 @@ from ..io.eo_export import EO_FORMATS, check_project, georef_project, write_eo
 from ..io.report import write_report
 from . import feedback
 from .compare_view import display_names
+from .export import confirm_outputs
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
@@ -140,6 +141,8 @@ def export_eo_interactive(w: MainWindow) -> Path | None:
                            EO_FILTER[fmt])
     if not path:
         return None
+    if not confirm_outputs(w, [path], "Cannot export the exterior orientation", "eo"):
+        return None
     try:
         run = georef_project(w.project, calib, frame=opts["frame"],
                              apply_shifts=opts["apply_shifts"], check=True)
@@ -167,6 +170,8 @@ def export_report_interactive(w: MainWindow) -> Path | None:
     path = w.ask_save_path(w, "Export report", _suggest(w, ".report.html", "report"),
                            "HTML (*.html *.htm);;All (*)")
     if not path:
+        return None
+    if not confirm_outputs(w, [path], "Cannot write the report", "report"):
         return None
     out = w.output
     warnings = list(out.data.report.warnings) + list(out.warnings) + list(out.result.warnings)
@@ -210,13 +215,20 @@ def compare_interactive(w: MainWindow) -> list[str] | None:
     if not path:
         return None
     try:
-        other = read_calibration(path)
-        cmp = compare(calib, other)
+        lines = _compare_with(w, calib, path)
     except (InputError, OSError, ValueError, KeyError, TypeError) as exc:
         feedback.show_problem(w, "Cannot compare",
                               str(exc) if str(path) in str(exc) else f"{path}: {exc}")
         return None
     feedback.remember_folder("compare", path)
+    return lines
+
+
+def _compare_with(w: MainWindow, calib: dict, path: str | Path) -> list[str]:
+    """Compare ``calib`` (the current result) with the file ``path``: the log, the angle
+    plot's overlay and the table; raises what reading or comparing raises."""
+    other = read_calibration(path)
+    cmp = compare(calib, other)
     cmp.a_name, cmp.b_name = display_names(w.project.path, path,
                                            a_default=f"current result of {w.project.name}")
     lines = cmp.lines()
@@ -225,14 +237,73 @@ def compare_interactive(w: MainWindow) -> list[str] | None:
     for line in lines:
         w.log.log(line)
     b = boresight_deg(other)
+    w.angle_plot.clear_compare()
     if b is not None:
         w.angle_plot.set_compare(b, Path(path).name)
-        w.actions_["clear_compare"].setEnabled(True)
+    w.actions_["clear_compare"].setEnabled(True)
+    w.compare_path = Path(path)
     w.show_comparison(w, f"{cmp.a_name} (A, current result) compared with {cmp.b_name} (B)",
                       cmp, (str(w.project.path or "current result"), str(path)))
     return lines
 
 
-def clear_compare(w: MainWindow) -> None:
+#: The bar's key of the message about a comparison closed by a reload.
+COMPARE_KEY = "compare"
+
+
+def clear_compare(w: MainWindow, close_table: bool = False) -> None:
+    """The overlay off; ``close_table``: the table too (another project or a reload:
+    its A is a result no longer shown)."""
     w.angle_plot.clear_compare()
     w.actions_["clear_compare"].setEnabled(False)
+    w.compare_path = None
+    w.compare_pending = None
+    dialog = getattr(w, "compare_dialog", None)
+    if close_table and dialog is not None:
+        dialog.close()
+
+
+def keep_compare(w: MainWindow, path: Path | None) -> None:
+    """A reload: compare the new result with ``path`` again when it is applied
+    (:func:`reapply_compare`); ``None``: nothing was compared."""
+    w.compare_pending = path
+    if path is not None and w.output is None and not w.runner.running:  # no run started
+        _compare_closed(w, path, "the reloaded project was not calibrated")
+
+
+def _compare_closed(w: MainWindow, path: Path, why: str) -> None:
+    w.compare_pending = None
+    text = f"the comparison with {path} was closed: {why}"
+    w.log.log(text, "warning")
+    w.message_bar.warning(text, title="Compare", key=COMPARE_KEY)
+
+
+def reapply_compare(w: MainWindow) -> None:
+    """After a result is applied: the comparison a reload kept, against the new result
+    (or a message in the bar saying why it was closed)."""
+    path = getattr(w, "compare_pending", None)
+    if path is None:
+        return
+    w.compare_pending = None
+    out = w.output
+    if out is None or out.result is None:
+        _compare_closed(w, path, "the reloaded project has no result")
+        return
+    calib = calibration_to_dict(out.result, w.project.settings(), w.project.name,
+                                (out.data.report.at_only, out.data.report.navigation_only))
+    try:
+        _compare_with(w, calib, path)
+    except (InputError, OSError, ValueError, KeyError, TypeError) as exc:
+        text = str(exc)
+        _compare_closed(w, path, "cannot read it after the reload: "
+                        + (text.split(": ", 1)[1] if text.startswith(f"{path}: ") else text))
+        return
+    w.message_bar.remove_key(COMPARE_KEY)
+    w.log.log(f"compare: {path} compared again with the reloaded result")
+
+
+def compare_failed(w: MainWindow) -> None:
+    """The reload's run failed: a kept comparison is closed, and said so."""
+    path = getattr(w, "compare_pending", None)
+    if path is not None:
+        _compare_closed(w, path, "the reloaded project's calibration failed")

@@ -45,7 +45,10 @@ class WindowDialogs:
 
     @classmethod
     def ask_save_path(cls, parent: QWidget, title: str, suggested: str, filters: str) -> str:
-        path, _ = QFileDialog.getSaveFileName(parent, title, suggested, filters)
+        """A path to write; the dialog does not ask "replace?": the caller refuses an
+        input of the project first (io/atomic.py), then asks (``feedback.ask_replace``)."""
+        path, _ = QFileDialog.getSaveFileName(parent, title, suggested, filters,
+                                              options=QFileDialog.Option.DontConfirmOverwrite)
         return path
 
     @classmethod
