@@ -81,6 +81,7 @@ def new_window(qtbot, register: bool = True):
     from dgcalib_gui.gui.main_window import MainWindow
 
     w = MainWindow(remember_layout=False)
+    w.rerun_timer.setInterval(0)  # an edit reruns at once (the delay is for clicking)
     if register:
         qtbot.addWidget(w)
     w.show()
@@ -114,6 +115,7 @@ def window(qtbot, errors):
     from dgcalib_gui.gui.main_window import MainWindow
 
     w = MainWindow()
+    w.rerun_timer.setInterval(0)  # an edit reruns at once (the delay is for clicking)
     qtbot.addWidget(w)
     w.resize(1400, 900)
     w.show()

@@ -57,7 +57,6 @@ def test_blocks_in_the_tree(qtbot, window, project_path, qtmodeltester):
     assert model.rowCount(strip) == out.result.strips[0].n_images
     i = model.image_of(model.index(0, 0, strip))
     assert model.index_of_image(i).parent() == strip
-    qtmodeltester.check(model)
 
     # a strip under a block: the project, and the block's check state
     with qtbot.waitSignal(window.resultApplied, timeout=TIMEOUT):
@@ -71,6 +70,9 @@ def test_blocks_in_the_tree(qtbot, window, project_path, qtmodeltester):
     disabled = set(window.project.strips["disabled"])
     assert {s.id for s in out.result.strips if s.id.startswith("1:10000/")} <= disabled
     assert blocker.args[0].result.blocks[1].n_used == 0
+    # (last: the tester then watches every later signal of the model, and the reruns
+    # above under its watch took seconds)
+    qtmodeltester.check(model)
 
 
 def test_system_and_blocks_tabs(qtbot, window, project_path):
