@@ -30,17 +30,25 @@ def strip_color(i: int) -> QColor:
     return QColor(_PALETTE[i % len(_PALETTE)])
 
 
-@lru_cache(maxsize=64)
-def _swatch(rgb: str) -> QIcon:
-    pm = QPixmap(12, 12)
+def _icon(size: int, draw) -> QIcon:
+    """An icon of ``size`` px drawn by ``draw(painter)`` on a transparent pixmap
+    (antialiased)."""
+    pm = QPixmap(size, size)
     pm.fill(Qt.GlobalColor.transparent)
     p = QPainter(pm)
     p.setRenderHint(QPainter.RenderHint.Antialiasing)
-    p.setPen(QPen(QColor("#404040"), 1))
-    p.setBrush(QBrush(QColor(rgb)))
-    p.drawRoundedRect(1, 1, 10, 10, 2, 2)
+    draw(p)
     p.end()
     return QIcon(pm)
+
+
+@lru_cache(maxsize=64)
+def _swatch(rgb: str) -> QIcon:
+    def draw(p: QPainter) -> None:
+        p.setPen(QPen(QColor("#404040"), 1))
+        p.setBrush(QBrush(QColor(rgb)))
+        p.drawRoundedRect(1, 1, 10, 10, 2, 2)
+    return _icon(12, draw)
 
 
 def strip_icon(i: int) -> QIcon:
@@ -50,43 +58,31 @@ def strip_icon(i: int) -> QIcon:
 @lru_cache(maxsize=1)
 def forced_icon() -> QIcon:
     """An open green diamond: an outlier forced in (the plots' marker)."""
-    pm = QPixmap(14, 14)
-    pm.fill(Qt.GlobalColor.transparent)
-    p = QPainter(pm)
-    p.setRenderHint(QPainter.RenderHint.Antialiasing)
-    p.setPen(QPen(QColor(FORCED_COLOR), 2))
-    p.setBrush(Qt.BrushStyle.NoBrush)
-    p.drawPolygon([QPointF(7, 1.5), QPointF(12.5, 7), QPointF(7, 12.5), QPointF(1.5, 7)])
-    p.end()
-    return QIcon(pm)
+    def draw(p: QPainter) -> None:
+        p.setPen(QPen(QColor(FORCED_COLOR), 2))
+        p.setBrush(Qt.BrushStyle.NoBrush)
+        p.drawPolygon([QPointF(7, 1.5), QPointF(12.5, 7), QPointF(7, 12.5), QPointF(1.5, 7)])
+    return _icon(14, draw)
 
 
 @lru_cache(maxsize=1)
 def outlier_icon() -> QIcon:
     """A red disc with a white exclamation mark."""
-    pm = QPixmap(14, 14)
-    pm.fill(Qt.GlobalColor.transparent)
-    p = QPainter(pm)
-    p.setRenderHint(QPainter.RenderHint.Antialiasing)
-    p.setPen(Qt.PenStyle.NoPen)
-    p.setBrush(QColor(OUTLIER_COLOR))
-    p.drawEllipse(QPointF(7, 7), 6, 6)
-    p.setPen(QPen(QColor("white"), 2))
-    p.drawLine(7, 3, 7, 8)
-    p.drawPoint(7, 11)
-    p.end()
-    return QIcon(pm)
+    def draw(p: QPainter) -> None:
+        p.setPen(Qt.PenStyle.NoPen)
+        p.setBrush(QColor(OUTLIER_COLOR))
+        p.drawEllipse(QPointF(7, 7), 6, 6)
+        p.setPen(QPen(QColor("white"), 2))
+        p.drawLine(7, 3, 7, 8)
+        p.drawPoint(7, 11)
+    return _icon(14, draw)
 
 
 @lru_cache(maxsize=1)
 def excluded_icon() -> QIcon:
     """A grey cross."""
-    pm = QPixmap(14, 14)
-    pm.fill(Qt.GlobalColor.transparent)
-    p = QPainter(pm)
-    p.setRenderHint(QPainter.RenderHint.Antialiasing)
-    p.setPen(QPen(QColor(EXCLUDED_COLOR), 2.5))
-    p.drawLine(3, 3, 11, 11)
-    p.drawLine(11, 3, 3, 11)
-    p.end()
-    return QIcon(pm)
+    def draw(p: QPainter) -> None:
+        p.setPen(QPen(QColor(EXCLUDED_COLOR), 2.5))
+        p.drawLine(3, 3, 11, 11)
+        p.drawLine(11, 3, 3, 11)
+    return _icon(14, draw)
