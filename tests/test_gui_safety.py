@@ -19,6 +19,7 @@ import os
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import new_window, slow_calibrate
 from PySide6.QtCore import QEvent, Qt
@@ -470,3 +471,31 @@ def test_failing_export_keeps_the_old_files(qtbot, window, project_path, monkeyp
         if which == "calibration" or p.suffix == ".png":
             assert p.read_bytes() == data, p
     assert not [p.name for p in project_path.parent.iterdir() if ".tmp" in p.name]
+
+
+def test_an_edit_compares_the_new_result_with_the_open_comparison(qtbot, window, dialogs,
+                                                                   project_path, monkeypatch):
+    """The table's A is the result shown: after an edit re-ran, the new one (it showed
+    the result from before the edit)."""
+    open_and_run(qtbot, window, project_path)
+    other = project_path.with_name("other.calibration.json")
+    shown = _compare_with_a_file(window, monkeypatch, other)
+    window.compare_dialog = object()  # the table is open (show_comparison is recorded)
+    new = uncheck_strip(qtbot, window)
+    assert len(shown) == 2 and shown[1][0] is new
+    a_block = np.degrees(new.result.block_angles_rad[0])
+    row = next(r for r in shown[1][1].rows if r.name == "boresight ex")
+    assert row.a == pytest.approx(a_block, abs=1e-9)
+    assert shown[0][1].rows[0].a != row.a  # (the strip off changed the block's ex)
+    assert f"{other} compared again with the new result" in window.log.toPlainText()
+    # the table closed by the user: the overlay follows the result, no table pops up
+    window.compare_dialog = None
+    uncheck_strip(qtbot, window, row=1)
+    assert len(shown) == 2 and window.angle_plot.compare_lines[0].isVisible()
+    # the compare file gone: closed, and said so
+    other.unlink()
+    uncheck_strip(qtbot, window, row=2)
+    said = [t for t in window.message_bar.texts() if "comparison with" in t]
+    assert len(said) == 1 and "cannot read it for the new result" in said[0]
+    assert not any(item.isVisible() for item in window.angle_plot.compare_lines)
+    assert window.compare_path is None and not window.actions_["clear_compare"].isEnabled()

@@ -224,26 +224,31 @@ def compare_interactive(w: MainWindow) -> list[str] | None:
     return lines
 
 
-def _compare_with(w: MainWindow, calib: dict, path: str | Path) -> list[str]:
-    """Compare ``calib`` (the current result) with the file ``path``: the log, the angle
-    plot's overlay and the table; raises what reading or comparing raises."""
+def _compare_with(w: MainWindow, calib: dict, path: str | Path, log: bool = True,
+                  table: bool = True) -> list[str]:
+    """Compare ``calib`` (the current result) with the file ``path``: the log (``log``),
+    the angle plot's overlay and the table (``table``); raises what reading or
+    comparing raises."""
     other = read_calibration(path)
     cmp = compare(calib, other)
     cmp.a_name, cmp.b_name = display_names(w.project.path, path,
                                            a_default=f"current result of {w.project.name}")
     lines = cmp.lines()
-    w.log.log(f"compare: current result of {w.project.path or w.project.name} (A) with "
-              f"{path} (B)")
-    for line in lines:
-        w.log.log(line)
+    if log:
+        w.log.log(f"compare: current result of {w.project.path or w.project.name} (A) with "
+                  f"{path} (B)")
+        for line in lines:
+            w.log.log(line)
     b = boresight_deg(other)
     w.angle_plot.clear_compare()
     if b is not None:
         w.angle_plot.set_compare(b, Path(path).name)
     w.actions_["clear_compare"].setEnabled(True)
     w.compare_path = Path(path)
-    w.show_comparison(w, f"{cmp.a_name} (A, current result) compared with {cmp.b_name} (B)",
-                      cmp, (str(w.project.path or "current result"), str(path)))
+    if table:
+        w.show_comparison(w, f"{cmp.a_name} (A, current result) compared with "
+                             f"{cmp.b_name} (B)",
+                          cmp, (str(w.project.path or "current result"), str(path)))
     return lines
 
 
@@ -279,27 +284,38 @@ def _compare_closed(w: MainWindow, path: Path, why: str) -> None:
 
 
 def reapply_compare(w: MainWindow) -> None:
-    """After a result is applied: the comparison a reload kept, against the new result
-    (or a message in the bar saying why it was closed)."""
+    """After a result is applied: the comparison a reload kept, or the one shown while
+    an edit re-ran, against the new result (its A is the result shown, never an older
+    one); else a message in the bar saying why it was closed. After an edit the table
+    is updated only when it is open, and the log is not repeated."""
     path = getattr(w, "compare_pending", None)
+    reload = path is not None
+    if path is None:
+        path = getattr(w, "compare_path", None)
     if path is None:
         return
     w.compare_pending = None
+    when = "after the reload" if reload else "for the new result"
     out = w.output
     if out is None or out.result is None:
-        _compare_closed(w, path, "the reloaded project has no result")
+        clear_compare(w, close_table=True)
+        _compare_closed(w, path, "the reloaded project has no result" if reload else
+                        "the new run has no result")
         return
     calib = calibration_to_dict(out.result, w.project.settings(), w.project.name,
                                 (out.data.report.at_only, out.data.report.navigation_only))
+    table_open = getattr(w, "compare_dialog", None) is not None
     try:
-        _compare_with(w, calib, path)
+        _compare_with(w, calib, path, log=reload, table=reload or table_open)
     except (InputError, OSError, ValueError, KeyError, TypeError) as exc:
         text = str(exc)
-        _compare_closed(w, path, "cannot read it after the reload: "
+        clear_compare(w, close_table=True)
+        _compare_closed(w, path, f"cannot read it {when}: "
                         + (text.split(": ", 1)[1] if text.startswith(f"{path}: ") else text))
         return
     w.message_bar.remove_key(COMPARE_KEY)
-    w.log.log(f"compare: {path} compared again with the reloaded result")
+    w.log.log(f"compare: {path} compared again with the "
+              + ("reloaded result" if reload else "new result"))
 
 
 def compare_failed(w: MainWindow) -> None:

@@ -73,13 +73,20 @@ class WindowDialogs:
         from .compare_view import CompareDialog
 
         old = getattr(parent, "compare_dialog", None)
-        if old is not None:
+        geometry = None
+        if old is not None:  # (a new result: the table in its place, not taking the focus)
+            geometry = old.geometry()
             old.close()
         dialog = CompareDialog(comparison, (comparison.a_name, comparison.b_name), paths,
                                title, parent)
         dialog.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
         parent.compare_dialog = dialog
-        dialog.destroyed.connect(lambda *_: setattr(parent, "compare_dialog", None))
+        dialog.destroyed.connect(  # (this one's: a replaced table is destroyed later)
+            lambda *_, d=dialog: getattr(parent, "compare_dialog", None) is d
+            and setattr(parent, "compare_dialog", None))
+        if geometry is not None:
+            dialog.setAttribute(Qt.WidgetAttribute.WA_ShowWithoutActivating)
+            dialog.setGeometry(geometry)
         dialog.show()
 
     @classmethod
