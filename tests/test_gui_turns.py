@@ -163,8 +163,12 @@ def test_the_plots_of_the_last_project_are_cleared_before_the_new_result(
         plot.clear_data = lambda original=original: cleared.append(1) or original()
     applied = []
     window.resultApplied.connect(lambda out: applied.append(len(cleared)))
+    plot = window.angle_plot
+    point = plot.scene_pos_of(0, 0)  # the first image, where it is drawn
+    assert plot.image_at(point) == 0
     with qtbot.waitSignal(window.resultApplied, timeout=TIMEOUT):
         window.open_project(project_path, run_calibration=True)
+        assert plot.image_at(point) is None  # at once: the old points answer no click
     assert applied == [len(window.plots)]  # all three cleared, then the result shown
 
 

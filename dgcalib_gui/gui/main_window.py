@@ -217,7 +217,9 @@ class MainWindow(WindowDialogs, QMainWindow):
         self.results.clear()
         self.cameras.set_project(project)
         # each plot cleared in a turn of its own (5-8 ms each at 100,000 images), before
-        # any step of the new project's result
+        # any step of the new project's result; until then its points answer no click
+        for plot in self.plots.values():
+            plot.forget_picks()
         self.turns.chore(*(plot.clear_data for plot in self.plots.values()))
         use_mod.clear_compare(self, close_table=True)  # a reload keeps it: data_safety.py
         self.setWindowModified(False)

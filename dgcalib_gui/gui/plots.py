@@ -81,6 +81,11 @@ class _PickMixin:
     def _pick_panels(self) -> list[pg.PlotItem]:
         raise NotImplementedError
 
+    def forget_picks(self) -> None:
+        """No point answers a hover or a click any more (another project opens: its
+        images' numbers are not these, and the drawing is cleared a turn later)."""
+        self._pick_xy = []
+
     def image_at(self, scene_pos: QPointF) -> int | None:
         """The image drawn nearest to a scene position, within the pick radius."""
         for panel, (x, y) in zip(self._pick_panels(), self._pick_xy):
