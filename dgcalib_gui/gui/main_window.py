@@ -37,11 +37,11 @@ from . import use_calibration as use_mod
 from .actions import build_actions
 from .cameras_view import RigView
 from .context_menus import install_context_menus
-from .counts import image_counts
 from .data_safety import DataSafety
 from .message_bar import MessageBar, above
 from .plots import PlanView, StripSeriesPlot
 from .preferences import app_settings
+from .result_steps import ResultSteps
 from .result_view import residual_view_combo
 from .results_panel import LogPanel, ResultsPanel
 from .status_progress import StatusProgress
@@ -59,7 +59,7 @@ APPLY_STEP_GAP_MS = 12
 AUTO_RERUN_MAX_S = 3.0
 
 
-class MainWindow(WindowDialogs, QMainWindow):
+class MainWindow(ResultSteps, WindowDialogs, QMainWindow):
     """dgcalib's main window.
 
     Signals
@@ -395,83 +395,6 @@ class MainWindow(WindowDialogs, QMainWindow):
                          + (f", column {exc.column}" if exc.column is not None else ""))
         parts.append(f"<b>Problem:</b> {exc.message}")
         self.show_error(self, "Error in an input file", "<br>".join(parts))
-
-    @Slot(object)
-    def _on_result(self, out: RunOutput) -> None:
-        """Show a new output in steps, each its own event-loop turn (none blocks for long).
-
-        The steps: tree and log, results panel, then each plot; ``resultApplied``
-        after the last. A newer output drops the steps still pending.
-        """
-        self.output = out
-        self._last_elapsed_s = out.elapsed_s
-        steps = [self._apply_tree_and_log]
-        if out.loaded:  # new rows (the view lays them out in the next turn), then numbers
-            steps = [self._apply_tree_layout, self._apply_tree_and_log]
-        if out.result is not None:
-            steps.append(self._apply_results_panel)
-        steps += [lambda: self._apply_plots("angles"), lambda: self._apply_plots("residuals"),
-                  lambda: self._apply_plots("plan"), self._apply_done]
-        self.turns.show(out, steps)  # (after the chores of set_project, :mod:`.turns`)
-
-    def _apply_tree_layout(self) -> None:
-        """Newly read data: the tree's rows and the reading's log."""
-        out = self.output
-        obs = out.data.obs
-        self.turns.hold(self.log)
-        self.turns.hold_over(self.tree)  # one paint, after the layout and with the numbers
-        for line in out.data.report.lines():
-            self.log.log(line)
-        for w in out.data.report.warnings:
-            self.log.log(w, "warning")
-        self.tree_model.set_layout(self.project, obs.image_id, obs.time_s,
-                                   obs.nav_rph_rad[:, 2], out.strip_ids, out.strip_index,
-                                   obs.block, camera=obs.camera)
-        self.plan_view.set_axis_names(*self._axis_names())
-        if self.tree_model.n_groups:
-            self.tree.expandToDepth(0)  # the blocks open, their strips closed
-
-    def _apply_tree_and_log(self) -> None:
-        out = self.output
-        self.turns.hold(self.tree, self.log)  # their paint in the next turn
-        for w in out.warnings:
-            self.log.log(w, "warning")
-        result = out.result
-        if result is not None:
-            self.tree_model.set_result(result)
-        self.tree.fit_columns()
-        self.tree.prefetch_visible()  # the model's share of the coming paint, in this turn
-
-    def _apply_results_panel(self) -> None:
-        out = self.output
-        result = out.result
-        self.turns.hold(self.results, self.log)
-        unmatched = (out.data.report.at_only, out.data.report.navigation_only)
-        self.results.set_result(result, unmatched)
-        self.cameras.set_result(result)
-        self.residual_after_box.setEnabled(result.system is not None)
-        b = np.degrees(result.block_angles_rad)
-        self.log.log(f"calibrated in {out.elapsed_s:.2f} s: ex {b[0]:.6f}°, ey {b[1]:.6f}°, "
-                     f"ez {b[2]:.6f}° ({result.block_n_used} images, "
-                     f"{image_counts(result).outliers} outliers)")  # of strips on
-        for w in result.warnings:
-            self.log.log(w, "warning")
-
-    def _apply_plots(self, which: str) -> None:
-        if self.output.plots is not None:
-            self.cameras.show_output(
-                self.angle_plot, self.residual_plot, self.plan_view, self.output.plots,
-                self.strip_enabled(), self.angle_time_box.isChecked(),
-                self.residual_after_box.isChecked(), only=which,
-                residual_view=self.residual_view.currentData())
-
-    def _apply_done(self) -> None:
-        if self._selected is not None:
-            for plot in self.plots.values():
-                plot.select_image(self._selected)
-        feedback.show_run_warnings(self, self.output)
-        use_mod.reapply_compare(self)  # a comparison kept over a reload
-        self.resultApplied.emit(self.output)
 
     def _axis_names(self) -> tuple[str, str]:
         if self.project is not None and self.project.at["frame"] == "ltp":
