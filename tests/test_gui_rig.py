@@ -199,6 +199,8 @@ def test_camera_level_switches_a_head_off_and_back(qtbot, rig, qtmodeltester):
     assert [str(s) for s in w.project.strips["disabled"]] == [r0.strips[1].id]
     assert [model.index(1, 0, model.index(c, 0)).data(CHECK) for c in range(3)] == \
         [Qt.CheckState.Unchecked] * 3
+    counts = [model.index(1, 1, model.index(c, 0)).data() for c in range(3)]
+    assert all(t.endswith(" off") for t in counts), counts  # under every camera
     assert model.index(0, 0, model.index(0, 0)).data(CHECK) == Qt.CheckState.Checked
     assert model.setData(model.index(1, 0, model.index(0, 0)), Qt.CheckState.Checked, CHECK)
     w.rerun_timer.stop()

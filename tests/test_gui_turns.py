@@ -294,3 +294,22 @@ def test_a_step_that_raises_does_not_stop_the_others(qtbot, owner, monkeypatch):
     turns.show("a", [broken, lambda: done.append("next")])
     qtbot.waitUntil(lambda: not turns.pending(), timeout=TIMEOUT)
     assert done == ["broken", "next"] and reported == [RuntimeError]
+
+
+def test_an_on_time_timer_runs_under_work_in_every_turn(qtbot, owner):
+    """Late in every pass (a long drag, a busy machine): it runs after MAX_WAIT_S at
+    the latest, not never (a held plot stayed frozen under such a load)."""
+    from PySide6.QtCore import QTimer
+
+    from dgcalib_gui.gui import turns
+
+    load = QTimer(owner, interval=0)
+    load.timeout.connect(lambda: _busy(3))  # 3 ms of work in every pass
+    ran = []
+    timer = turns.OnTime(owner, lambda: ran.append(time.perf_counter()))
+    load.start()
+    try:
+        timer.start(0)
+        qtbot.waitUntil(lambda: bool(ran), timeout=3000)  # (without the cap: never)
+    finally:
+        load.stop()

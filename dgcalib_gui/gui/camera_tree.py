@@ -460,6 +460,8 @@ class CameraTreeMixin:
                 return f"Strip {self.strip_label(s)}"
             if col == 1:
                 n = int(self.pair_members.counts[c * len(self.strip_ids) + s])
+                if not self.strip_enabled(s):
+                    return f"{n} off"  # (as the strip's row without a camera level)
                 return f"{st.n_used}/{n}" if st is not None else str(n)
             if col >= 3:
                 return _fmt(math.degrees(st.angles_rad[col - 3])) if st is not None else None

@@ -27,6 +27,9 @@ from PySide6.QtWidgets import QWidget
 
 #: A timer of :class:`OnTime` that comes later than this has waited for other work.
 LATE_S = 0.002
+#: ... but it waits so at most this long after it was first due: under work in every
+#: turn (a long drag, a busy machine) it runs late rather than never.
+MAX_WAIT_S = 0.1
 
 
 class OnTime(QObject):
@@ -36,18 +39,18 @@ class OnTime(QObject):
     paint, a view's layout), and the slot would follow it without a break: the two
     would be one stall. It then waits once more with a zero interval: Qt runs the
     timers that were due meanwhile (input, animations) in this pass and the slot
-    in the next.
+    in the next; never longer than ``MAX_WAIT_S`` in all.
     """
 
     def __init__(self, parent: QObject, slot: Callable[[], None]) -> None:
         super().__init__(parent)
         self._slot = slot
-        self._due_s = 0.0
+        self._due_s = self._first_due_s = 0.0
         self._timer = QTimer(self, singleShot=True)
         self._timer.timeout.connect(self._fire)
 
     def start(self, ms: int) -> None:
-        self._due_s = time.perf_counter() + ms / 1000
+        self._due_s = self._first_due_s = time.perf_counter() + ms / 1000
         self._timer.start(ms)
 
     def stop(self) -> None:
@@ -58,8 +61,10 @@ class OnTime(QObject):
 
     @Slot()
     def _fire(self) -> None:
-        if time.perf_counter() - self._due_s > LATE_S:
-            self.start(0)
+        now = time.perf_counter()
+        if now - self._due_s > LATE_S and now - self._first_due_s < MAX_WAIT_S:
+            self._due_s = now  # once more, in the next pass
+            self._timer.start(0)
             return
         self._slot()
 
