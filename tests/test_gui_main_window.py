@@ -332,3 +332,18 @@ def test_hover_text_and_excepthook(qtbot, window, project_path, errors):
         window.handle_exception(type(exc), exc, exc.__traceback__)
     assert errors[-1] == ("Unexpected error", "RuntimeError: boom")
     assert "RuntimeError: boom" in window.log.toPlainText()
+
+
+def _angle_lines(estimate) -> list[str]:
+    """The tooltip lines of an estimate, written here from its numbers (degrees, 6 digits)."""
+    a, s = np.degrees(estimate.angles_rad), np.degrees(estimate.sigma_rad)
+    return [f"{name} = {a[k]:.6f} ± {s[k]:.6f}°" for k, name in enumerate(("ex", "ey", "ez"))]
+
+
+def test_a_strip_tooltip_gives_its_angles_with_their_sigmas(qtbot, window, project_path):
+    out = open_and_run(qtbot, window, project_path)
+    model = window.tree_model
+    for s in (0, len(out.result.strips) - 1):
+        tip = model.strip_index_of(s).data(Qt.ItemDataRole.ToolTipRole).splitlines()
+        want = _angle_lines(out.result.strips[s])
+        assert [line for line in tip if line[:5] in ("ex = ", "ey = ", "ez = ")] == want

@@ -208,6 +208,17 @@ def test_camera_level_switches_a_head_off_and_back(qtbot, rig, qtmodeltester):
     assert not rig["errors"]
 
 
+def test_a_camera_tooltip_gives_the_heads_angles_with_their_sigmas(rig):
+    first(rig)
+    out = rig["window"].output  # (the result shown now)
+    model = rig["window"].tree_model
+    for c, cam in enumerate(out.result.cameras):
+        tip = model.camera_node_index(c).data(Qt.ItemDataRole.ToolTipRole).splitlines()
+        a, sg = np.degrees(cam.angles_rad), np.degrees(cam.sigma_rad)
+        want = [f"{n} = {a[k]:.6f} ± {sg[k]:.6f}°" for k, n in enumerate(("ex", "ey", "ez"))]
+        assert [line for line in tip if line[:5] in ("ex = ", "ey = ", "ez = ")] == want
+
+
 # ---- the plots -------------------------------------------------------------------
 def plotted(plot, panel: int) -> tuple[np.ndarray, np.ndarray]:
     """Every strip point drawn in a panel (all styles)."""
@@ -463,3 +474,4 @@ def test_the_cameras_tab_does_not_widen_the_results_dock(rig):
         page.layout().removeWidget(filler)
         filler.deleteLater()
         tabs.setTabVisible(i, True)
+

@@ -47,6 +47,7 @@ from .project_tree import (
     ProjectTreeModel,
     _fmt,
     _Members,
+    angle_lines,
 )
 
 Role = Qt.ItemDataRole
@@ -444,10 +445,8 @@ class CameraTreeMixin:
         if not self.camera_enabled(c):
             lines.append("switched off: not in the shared system estimate")
         if res is not None:
-            a, sg = np.degrees(res.angles_rad), np.degrees(res.sigma_rad)
             lines.append(f"{res.n_used} used, {res.n_outliers} outliers")
-            lines += [f"{name} = {_fmt(a[k])} ± {_fmt(sg[k])}°"
-                      for k, name in enumerate(("ex", "ey", "ez"))]
+            lines += angle_lines(res)
             lines += list(res.notes)
         lines.append(CAMERA_SWITCH)
         return "\n".join(lines)
@@ -474,10 +473,8 @@ class CameraTreeMixin:
             if not self.strip_enabled(s):
                 lines.append("disabled: not in the estimates")
             if st is not None:
-                a, sg = np.degrees(st.angles_rad), np.degrees(st.sigma_rad)
                 lines.append(f"{st.n_used} used by this head")
-                lines += [f"{name} = {_fmt(a[k])} ± {_fmt(sg[k])}°"
-                          for k, name in enumerate(("ex", "ey", "ez"))]
+                lines += angle_lines(st)
             lines.append(STRIP_UNDER_CAMERA)
             return "\n".join(lines)
         return self._strip_data(s, col, role)

@@ -71,6 +71,14 @@ def _fmt(x: float, digits: int = 6) -> str:
     return f"{x:.{digits}f}" if math.isfinite(x) else "–"
 
 
+def angle_lines(estimate) -> list[str]:
+    """``ex = ... ± ...°`` lines (a tooltip's) of an estimate with ``angles_rad`` and
+    ``sigma_rad``."""
+    a, sg = np.degrees(estimate.angles_rad), np.degrees(estimate.sigma_rad)
+    return [f"{name} = {_fmt(a[k])} ± {_fmt(sg[k])}°"
+            for k, name in enumerate(("ex", "ey", "ez"))]
+
+
 class _Members:
     """The images of each strip, in flight order: ``members[s]`` is a view of one array.
 
@@ -486,9 +494,7 @@ class ProjectTreeModel(QAbstractItemModel):
         if role == Role.ToolTipRole:
             lines = [f"Block {self.block_ids[b]}: {self.block_strips[b].size} strips"]
             if res is not None:
-                a, sg = np.degrees(res.angles_rad), np.degrees(res.sigma_rad)
-                lines += [f"{name} = {_fmt(a[k])} ± {_fmt(sg[k])}°"
-                          for k, name in enumerate(("ex", "ey", "ez"))]
+                lines += angle_lines(res)
                 if res.mean_height_above_ground_m is not None:
                     lines.append(f"mean height above ground {res.mean_height_above_ground_m:.0f} m")
             return "\n".join(lines)
@@ -547,11 +553,9 @@ class ProjectTreeModel(QAbstractItemModel):
             lines.append("disabled: not in the block estimate")
         if self.result is not None:
             st = self.result.strips[s]
-            a, sg = np.degrees(st.angles_rad), np.degrees(st.sigma_rad)
             lines.append(f"{st.n_used} used in its own estimate" + (
                 "" if self.strip_enabled(s) else ", none in the block estimate"))
-            lines += [f"{name} = {_fmt(a[k])} ± {_fmt(sg[k])}°"
-                      for k, name in enumerate(("ex", "ey", "ez"))]
+            lines += angle_lines(st)
             pc = st.pc_mean_m
             lines.append(f"sx, sy, sz = {_fmt(pc[0], 3)}, {_fmt(pc[1], 3)}, {_fmt(pc[2], 3)} m")
         return "\n".join(lines)
