@@ -313,3 +313,43 @@ def test_an_on_time_timer_runs_under_work_in_every_turn(qtbot, owner):
         qtbot.waitUntil(lambda: bool(ran), timeout=3000)  # (without the cap: never)
     finally:
         load.stop()
+
+
+def test_a_widget_held_over_paints_after_the_next_step_or_when_the_steps_go(qtbot, owner):
+    from PySide6.QtWidgets import QWidget
+
+    from dgcalib_gui.gui.turns import Turns
+
+    w = QWidget(owner)
+    turns = Turns(owner, 1, lambda: "a", lambda: False)
+    seen = []
+    turns.show("a", [lambda: turns.hold_over(w),
+                     lambda: seen.append(w.updatesEnabled()),  # still held here
+                     lambda: seen.append(w.updatesEnabled())])  # painted before this one
+    qtbot.waitUntil(lambda: not turns.pending(), timeout=TIMEOUT)
+    assert seen == [False, True]
+    # another project before the next step: no step will come, it is released all the same
+    turns.show("a", [lambda: turns.hold_over(w)])
+    qtbot.waitUntil(lambda: not turns.pending(), timeout=TIMEOUT)
+    qtbot.wait(20)
+    assert not w.updatesEnabled()  # (held until a next step)
+    turns.drop_steps()
+    qtbot.waitUntil(lambda: w.updatesEnabled(), timeout=TIMEOUT)
+
+
+def test_no_widget_is_left_held_after_a_result_or_a_quick_second_open(qtbot, window,
+                                                                      project_path):
+    from PySide6.QtWidgets import QWidget
+
+    def held():
+        return [type(x).__name__ for x in window.findChildren(QWidget)
+                if x.isVisible() and not x.updatesEnabled()]
+
+    _opened(qtbot, window, project_path)
+    qtbot.waitUntil(lambda: not window.turns.pending() and not held(), timeout=TIMEOUT)
+    # the second open while the first's steps hold the tree (after its layout step)
+    window.turns.show(window.output, [window._apply_tree_layout, lambda: None])
+    qtbot.waitUntil(lambda: not window.tree.updatesEnabled(), timeout=TIMEOUT)
+    with qtbot.waitSignal(window.resultApplied, timeout=TIMEOUT):
+        window.open_project(project_path, run_calibration=True)
+    qtbot.waitUntil(lambda: not window.turns.pending() and not held(), timeout=TIMEOUT)
