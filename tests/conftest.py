@@ -89,6 +89,25 @@ def new_window(qtbot, register: bool = True):
     return w
 
 
+def module_window():
+    """A shown 1400x900 main window for the tests of one module (a generator: yields it
+    once, then closes it): errors recorded in ``w.errors``, closing discards, an edit
+    reruns at once."""
+    from dgcalib_gui.gui.main_window import MainWindow
+
+    w = MainWindow(remember_layout=False)
+    w.ask_save_changes = lambda *a: "discard"
+    w.errors = []
+    w.show_error = lambda *a, **k: w.errors.append(a)
+    w.rerun_timer.setInterval(0)  # (the edits' debounce is not what these tests are about)
+    w.resize(1400, 900)
+    w.show()
+    yield w
+    w.runner.abandon()
+    w.setWindowModified(False)
+    w.close()
+
+
 @pytest.fixture
 def project_path(tmp_path) -> Path:
     return copy_sample(tmp_path)

@@ -10,10 +10,9 @@ import re
 
 import numpy as np
 import pytest
-from conftest import copy_sample
+from conftest import copy_sample, module_window
 from PySide6.QtCore import Qt
 
-from dgcalib_gui.gui.main_window import MainWindow
 from dgcalib_gui.gui.plot_layers import MarkerSample
 from dgcalib_gui.gui.project_tree import STATUS_TIPS
 
@@ -23,18 +22,9 @@ CHECK = Qt.ItemDataRole.CheckStateRole
 
 @pytest.fixture(scope="module")
 def window(qapp, tmp_path_factory):
-    w = MainWindow(remember_layout=False)
-    w.ask_save_changes = lambda *a: "discard"
-    w.errors = []
-    w.show_error = lambda *a, **k: w.errors.append(a)
-    w.rerun_timer.setInterval(0)  # (the edits' debounce is not what these tests are about)
-    w.resize(1400, 900)
-    w.show()
-    w.project_path = copy_sample(tmp_path_factory.mktemp("counts"))
-    yield w
-    w.runner.abandon()
-    w.setWindowModified(False)
-    w.close()
+    for w in module_window():
+        w.project_path = copy_sample(tmp_path_factory.mktemp("counts"))
+        yield w
 
 
 def wait_result(qtbot, window, edit):

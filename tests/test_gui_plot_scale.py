@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import copy_sample
+from conftest import copy_sample, module_window
 from PySide6.QtCore import QPointF, Qt
 
 from dgcalib_gui.gui import plot_stats
-from dgcalib_gui.gui.main_window import MainWindow
 from dgcalib_gui.gui.plot_layers import MarkerSample
 
 TIMEOUT = 15000
@@ -22,17 +21,7 @@ TIMEOUT = 15000
 
 @pytest.fixture(scope="module")
 def window(qapp):
-    w = MainWindow(remember_layout=False)
-    w.ask_save_changes = lambda *a: "discard"
-    w.errors = []
-    w.show_error = lambda *a, **k: w.errors.append(a)
-    w.rerun_timer.setInterval(0)  # (the edits' debounce is not what these tests are about)
-    w.resize(1400, 900)
-    w.show()
-    yield w
-    w.runner.abandon()
-    w.setWindowModified(False)
-    w.close()
+    yield from module_window()
 
 
 def open_and_run(qtbot, window, path):
